@@ -1,0 +1,39 @@
+"""Step the biped with zero torque and print every reward term.
+
+Run: python examples/01_step_the_biped.py [--out-dir DIR]
+
+Shows: the legs alternate every step (case report 2.2), the stance springs hold the body
+up, and the six reward terms of eq. (3) add up to the reward. Writes one frame as a PNG.
+"""
+
+import argparse
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from PIL import Image
+
+import exo2d
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out-dir", type=Path, default=Path("exo2d-examples"))
+    args = parser.parse_args()
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+
+    env = gym.make(exo2d.ENV_ID, render_mode="rgb_array")
+    obs, info = env.reset(seed=0)
+    print(f"observation: {obs.shape[0]} numbers; first moving leg: {info['next_moving_leg']}")
+    print(f"{'step':>4} {'leg':>5} " + " ".join(f"{name:>11}" for name in exo2d.reward.TERM_NAMES) + f" {'reward':>8}")
+    for step in range(1, 11):
+        obs, reward, terminated, truncated, info = env.step(np.zeros(6))
+        terms = info["reward_terms"]
+        print(f"{step:>4} {info['moving_leg']:>5} " + " ".join(f"{terms[n]:>+11.2f}" for n in terms) + f" {reward:>+8.2f}")
+    path = args.out_dir / "frame.png"
+    Image.fromarray(env.render()).save(path)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

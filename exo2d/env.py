@@ -1,0 +1,434 @@
+"""``Exo2DEnv``: the case report's six-joint exoskeleton as a Gymnasium environment."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Tuple
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from gymnasium import spaces
+
+from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
+from .reward import TERM_NAMES, RewardConfig, RewardTerms, reward_terms
+from .terrain import FlatTerrain
+
+SWITCH_RULES = ("step", "timer", "touchdown")
+"""When the moving leg changes: every control step, every ``switch_period_s``, or on touchdown."""
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an episode; the defaults are the case report's setting."""
+
+    body: BodyConfig = field(default_factory=BodyConfig)
+    """Body parameters (segment lengths, masses, torque limits, joint ranges)."""
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    """Reward constants; the defaults are the case report's."""
+    terrain: FlatTerrain = field(default_factory=FlatTerrain)
+    """The ground."""
+    control_hz: float = 30.0
+    """Actions per second (a 0.3 s step, as in the authors' code, learned nothing better and ran 7-30x slower)."""
+    physics_hz: float = 240.0
+    """Physics substeps per second; a whole multiple of ``control_hz``."""
+    max_episode_seconds: float = 20.0
+    """Simulated time after which the episode is truncated (s)."""
+    alternate_legs: bool = True
+    """Apply only the moving leg's torques (case report 2.2); False applies all six."""
+    switch_rule: str = "step"
+    """When the moving leg changes: "step" (every step, the paper's reading), "timer" or "touchdown"."""
+    switch_period_s: float = 0.4
+    """Seconds between switches with the "timer" rule."""
+    min_swing_s: float = 0.2
+    """"touchdown" rule: earliest switch after the last one (s)."""
+    max_swing_s: float = 0.8
+    """"touchdown" rule: a switch is forced after this long (s)."""
+    touchdown_ahead_m: float = 0.05
+    """"touchdown" rule: the swing ankle must land this far ahead of the stance ankle (m)."""
+    stance_stiffness: Tuple[float, float, float] = (600.0, 600.0, 150.0)
+    """Springs (hip, knee, ankle; N m/rad) holding the stance leg at its angles from the moment it became the stance leg."""
+    stance_damping: Tuple[float, float, float] = (30.0, 30.0, 5.0)
+    """Damping of those springs (hip, knee, ankle; N m s/rad)."""
+    fall_height: float = -0.35
+    """A fall: the pelvis below this height (m, reward frame: 0 = standing hip height)."""
+    fall_tilt_deg: float = 45.0
+    """A fall: the pelvis tilted more than this (degrees)."""
+    reset_noise_rad: float = 0.05
+    """Initial joint angles are drawn uniformly within this of standing straight (rad)."""
+    max_body_speed: float = 50.0
+    """The pelvis faster than this (m/s) counts as a physics blow-up and ends the episode."""
+    max_angular_speed: float = 500.0
+    """A segment spinning faster than this (rad/s) counts as a physics blow-up."""
+    first_moving_leg: str = "left"
+    """The leg driven by the first action of an episode."""
+
+    def __post_init__(self) -> None:
+        for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", FlatTerrain)):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"EnvConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+        positive = ("control_hz", "physics_hz", "max_episode_seconds", "switch_period_s", "min_swing_s",
+                    "max_swing_s", "fall_tilt_deg", "max_body_speed", "max_angular_speed")
+        for name in positive:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+                raise ValueError(f"EnvConfig.{name} must be a finite number > 0, got {value!r}")
+        for name in ("touchdown_ahead_m", "fall_height", "reset_noise_rad"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"EnvConfig.{name} must be a finite number, got {value!r}")
+        if self.reset_noise_rad < 0:
+            raise ValueError(f"EnvConfig.reset_noise_rad must be >= 0, got {self.reset_noise_rad!r}")
+        ratio = self.physics_hz / self.control_hz
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError(
+                f"EnvConfig.physics_hz ({self.physics_hz!r}) must be a whole multiple of control_hz ({self.control_hz!r})"
+            )
+        if not isinstance(self.alternate_legs, bool):
+            raise ValueError(f"EnvConfig.alternate_legs must be True or False, got {self.alternate_legs!r}")
+        if self.switch_rule not in SWITCH_RULES:
+            raise ValueError(f"EnvConfig.switch_rule must be one of {', '.join(SWITCH_RULES)}, got {self.switch_rule!r}")
+        if self.first_moving_leg not in LEGS:
+            raise ValueError(f"EnvConfig.first_moving_leg must be 'left' or 'right', got {self.first_moving_leg!r}")
+        if self.min_swing_s > self.max_swing_s:
+            raise ValueError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed max_swing_s ({self.max_swing_s})")
+        for name in ("stance_stiffness", "stance_damping"):
+            value = getattr(self, name)
+            if not (isinstance(value, (tuple, list)) and len(value) == 3
+                    and all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in value)):
+                raise ValueError(f"EnvConfig.{name} must be three finite numbers >= 0 (hip, knee, ankle), got {value!r}")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step."""
+        return int(round(self.physics_hz / self.control_hz))
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps in a full episode."""
+        return int(math.ceil(self.max_episode_seconds * self.control_hz - 1e-9))
+
+
+def observation_names() -> Tuple[str, ...]:
+    """Names of the observation's entries, in order (see ``Exo2DEnv``)."""
+    names: List[str] = []
+    for leg in ("l", "r"):
+        for joint in ("hip", "knee", "foot"):
+            names += [f"{leg}_{joint}_x", f"{leg}_{joint}_y"]
+    names += ["pelvis_height", "pelvis_angle", "pelvis_vx", "pelvis_vy", "pelvis_angular_velocity"]
+    names += [f"{name}_angle" for name in ACTION_NAMES]
+    names += [f"{name}_velocity" for name in ACTION_NAMES]
+    names += ["l_foot_contact", "r_foot_contact", "next_drives_left", "next_drives_right", "time_remaining"]
+    return tuple(names)
+
+
+class Exo2DEnv(gym.Env):
+    """A bipedal lower-limb exoskeleton with six actuated joints learning to walk (case report).
+
+    A Pymunk model (``exo2d.body``) in the sagittal plane: a pelvis with two hips
+    0.2 m apart, 0.4 m thighs and shanks, feet, on flat ground with friction.
+    Control at ``control_hz`` (30 Hz), physics at ``physics_hz`` (240 Hz).
+
+    ## Action space
+    ``Box(-1, 1, (6,))`` in the case report's order (eq. 2)
+    ``[l_hip, l_knee, l_foot, r_hip, r_knee, r_foot]``, scaled by the body's torque
+    limits (80, 80, 30 N m). Values outside [-1, 1] are clipped; a NaN, an
+    infinite value or a wrong shape raises ``ValueError``.
+
+    With ``alternate_legs=True`` (default) only the *moving* leg's torques are
+    applied (case report 2.2) and the other, stance leg is held at the angles it
+    had when it became the stance leg by damped rotary springs (the
+    exoskeleton's brakes). The moving leg is fixed for the whole step and
+    decided at step boundaries by ``switch_rule``: "step" alternates every
+    step (the paper), "timer" every ``switch_period_s``, "touchdown" when the
+    swing foot lands ahead of the stance foot after ``min_swing_s`` (forced at
+    ``max_swing_s``). With ``alternate_legs=False`` all six torques are applied,
+    nothing holds either leg, and the moving leg only says which leg the reward
+    is evaluated on.
+
+    ## Observation space
+    ``Box(low, high, (34,))``, named by ``observation_names()``, with finite
+    bounds (values beyond them are clipped; a body past them has blown up):
+
+    | index | entries |
+    |---|---|
+    | 0-11 | hip, knee, foot (ankle) x and y of the left then the right leg, relative to the pelvis centre (m): the paper's state, eq. (1) |
+    | 12-16 | pelvis height (m, 0 = standing hip height), pelvis angle (rad), velocity x and y (m/s), angular velocity (rad/s) |
+    | 17-22 | joint angles (rad), action order |
+    | 23-28 | joint angular velocities (rad/s), action order |
+    | 29-30 | foot contacts (1 touching the ground, 0 not), left and right |
+    | 31-32 | whether the next action drives the left / the right leg (1 or 0) |
+    | 33 | time remaining, 1 at reset to 0 at truncation (training uses gamma = 1) |
+
+    ## Rewards
+    The case report's eq. (3), ``exo2d.reward.reward_terms``, evaluated on the
+    leg moved in the step, in a frame where y = 0 is the standing hip height.
+    ``info["reward_terms"]`` holds the six terms; they sum to the reward.
+
+    ## Starting state
+    Standing on both feet with each joint angle drawn uniformly within
+    ``reset_noise_rad`` of straight (knees only flexed), the lowest sole point
+    1 mm above the ground, at rest; ``first_moving_leg`` moves first.
+
+    ## Episode end
+    Terminated when the pelvis is below ``fall_height`` or tilted more than
+    ``fall_tilt_deg`` (``info["fell"]``), or when the physics blows up
+    (``info["physics_blowup"]``; the last finite observation is returned).
+    Truncated after ``max_episode_seconds`` (20 s).
+
+    ## Info
+    ``reward_terms`` (dict of the six terms), ``moving_leg`` (the leg driven in
+    the step just taken, "left"/"right"), ``next_moving_leg``, ``distance``
+    (pelvis x progress since reset, m), ``fell``, ``physics_blowup``, ``time`` (s),
+    ``foot_contacts`` (left, right).
+
+    ## Arguments
+    ``Exo2DEnv(render_mode=None, config=None, **overrides)``: ``config`` is an
+    ``EnvConfig`` and any of its fields can be overridden by keyword, e.g.
+    ``gym.make("exo2d/Exo2D-v0", alternate_legs=False, max_episode_seconds=10)``.
+    ``render_mode`` is "rgb_array" (frames as H x W x 3 uint8 arrays) or
+    "human" (a matplotlib window).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+
+    def __init__(self, render_mode: Optional[str] = None, config: Optional[EnvConfig] = None, **overrides: Any) -> None:
+        config = config if config is not None else EnvConfig()
+        if not isinstance(config, EnvConfig):
+            raise ValueError(f"config must be an EnvConfig, got {config!r}")
+        if overrides:
+            known = {f.name for f in dataclasses.fields(EnvConfig)}
+            unknown = sorted(set(overrides) - known)
+            if unknown:
+                raise ValueError(f"unknown Exo2DEnv option(s) {', '.join(unknown)}; valid options: {', '.join(sorted(known))}")
+            config = dataclasses.replace(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.config = config
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": config.control_hz}
+        self.observation_names = observation_names()
+        self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
+        self.observation_space = self._observation_bounds()
+        self._dt = 1.0 / config.physics_hz
+        self._control_dt = 1.0 / config.control_hz
+        self._max_torques = config.body.max_torques
+        self._leg_mask = np.array([[1, 1, 1, 0, 0, 0], [0, 0, 0, 1, 1, 1]], dtype=np.float64)
+        self._renderer = None
+        self.space: Optional[pymunk.Space] = None
+        self.biped: Optional[Biped] = None
+        self._last_terms = RewardTerms(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    # -- Gymnasium API -----------------------------------------------------------------------
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+        super().reset(seed=seed)
+        c = self.config
+        noise = c.reset_noise_rad
+        angles = self.np_random.uniform(-noise, noise, size=6)
+        angles[[1, 4]] = -np.abs(angles[[1, 4]])  # knees cannot hyperextend
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, -9.81)
+        c.terrain.add_to(self.space)
+        self.biped = Biped(self.space, c.body, angles, c.terrain.height_at)
+        self._x0 = self.biped.pelvis.position.x
+        self._time = 0.0
+        self._steps = 0
+        self._swing_time = 0.0
+        self._moving = LEGS.index(c.first_moving_leg)
+        self._state = self.biped.state()
+        if c.alternate_legs:
+            stance = 1 - self._moving
+            self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], c.stance_stiffness, c.stance_damping)
+        self._positions = self._reward_frame(self._state.joints)
+        self._contacts = self.biped.foot_contacts()
+        self._last_terms = RewardTerms(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._last_obs = self._observation()
+        info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
+                "physics_blowup": False, "time": 0.0, "foot_contacts": self._contacts.copy()}
+        if self.render_mode == "human":
+            self.render()
+        return self._last_obs.copy(), info
+
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        if self.biped is None:
+            raise RuntimeError("call reset() before step()")
+        a = self._check_action(action)
+        c = self.config
+        moving = self._moving
+        torques = a * self._max_torques
+        if c.alternate_legs:
+            torques = torques * self._leg_mask[moving]
+        self.biped.set_torques(torques.tolist())
+        hip_prev_x = float(self._positions[moving, 0, 0])
+        for _ in range(c.substeps):
+            self.space.step(self._dt)
+        self._time = (self._steps + 1) * self._control_dt
+        self._steps += 1
+        self._swing_time += self._control_dt
+        truncated = self._steps >= c.max_episode_steps
+
+        state = self.biped.state()
+        speed2 = state.pelvis_velocity[0] ** 2 + state.pelvis_velocity[1] ** 2 if state.finite else math.inf
+        if speed2 > c.max_body_speed ** 2 or state.max_angular_speed > c.max_angular_speed:
+            self._last_terms = RewardTerms(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            info = self._info(moving, fell=False, blowup=True)
+            return self._last_obs.copy(), 0.0, True, truncated, info
+        self._state = state
+        self._positions = self._reward_frame(state.joints)
+        p = self._positions.tolist()
+        leg = p[moving]
+        terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward)
+        self._last_terms = terms
+        self._contacts = self.biped.foot_contacts()
+        self._update_moving_leg()
+        obs = self._observation()
+        self._last_obs = obs
+        pelvis_height = obs[12]
+        tilt = abs(math.degrees(obs[13]))
+        fell = bool(pelvis_height < c.fall_height or tilt > c.fall_tilt_deg)
+        info = self._info(moving, fell=fell, blowup=False)
+        if self.render_mode == "human":
+            self.render()
+        return obs.copy(), float(terms.total), fell, truncated, info
+
+    def render(self) -> Optional[np.ndarray]:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human' to the env")
+            return None
+        if self.biped is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from .render import BipedRenderer  # matplotlib is imported only when drawing
+
+            self._renderer = BipedRenderer(human=self.render_mode == "human", fps=self.metadata["render_fps"])
+        frame = self._renderer.draw(
+            self.biped.pose(),
+            self.config.terrain,
+            terms=self._last_terms,
+            caption=f"t = {self._time:4.1f} s   distance = {self.distance:5.2f} m   moving leg: {LEGS[self._moving]}",
+        )
+        return frame if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- helpers -----------------------------------------------------------------------------
+
+    @property
+    def distance(self) -> float:
+        """Pelvis x progress since reset (m)."""
+        return 0.0 if self.biped is None else float(self._state.pelvis_position[0] - self._x0)
+
+    def joint_positions(self) -> np.ndarray:
+        """Hip, knee and foot (ankle) (x, y) of the left and right leg in the reward frame, shape (2, 3, 2).
+
+        x is the world x (m); y = 0 is the standing hip height, so a standing
+        ankle is at ``exo2d.reward.GROUND_POS``. These are the points the reward uses.
+        """
+        if self.biped is None:
+            raise RuntimeError("call reset() before joint_positions()")
+        return self._positions.copy()
+
+    @property
+    def next_moving_leg(self) -> str:
+        """The leg the next action drives ("left" or "right")."""
+        return LEGS[self._moving]
+
+    def _check_action(self, action: Any) -> np.ndarray:
+        if isinstance(action, np.ndarray) and action.shape == (6,) and np.isfinite(action).all():
+            return np.clip(action, -1.0, 1.0).astype(np.float64)
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"action must be 6 numbers {list(ACTION_NAMES)}, got {action!r}") from exc
+        if a.shape != (6,):
+            raise ValueError(f"action must have shape (6,) for {list(ACTION_NAMES)}, got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            bad = [f"{ACTION_NAMES[i]}={a[i]}" for i in np.flatnonzero(~np.isfinite(a))]
+            raise ValueError(f"action must be finite, got {', '.join(bad)}")
+        return np.clip(a, -1.0, 1.0)
+
+    def _reward_frame(self, world: np.ndarray) -> np.ndarray:
+        """World joint positions to the reward frame (y = 0 at the standing hip height)."""
+        ground = self.config.terrain.height_at(0.5 * float(world[0, 0, 0] + world[1, 0, 0]))
+        return world - (0.0, ground + self.config.body.standing_hip_height)
+
+    def _update_moving_leg(self) -> None:
+        """Decide, at this step boundary, which leg the next action drives."""
+        c = self.config
+        stance = 1 - self._moving
+        if c.switch_rule == "step":
+            switch = True
+        elif c.switch_rule == "timer":
+            switch = self._swing_time >= c.switch_period_s - 1e-9
+        else:
+            p = self._positions
+            landed = (
+                self._swing_time >= c.min_swing_s - 1e-9
+                and self._contacts[self._moving] > 0
+                and p[self._moving, 2, 0] > p[stance, 2, 0] + c.touchdown_ahead_m
+            )
+            switch = landed or self._swing_time >= c.max_swing_s - 1e-9
+        if switch:
+            if c.alternate_legs:
+                new_stance = self._moving
+                angles = self._state.joint_angles[3 * new_stance: 3 * new_stance + 3]
+                self.biped.release(stance)
+                self.biped.hold(new_stance, angles, c.stance_stiffness, c.stance_damping)
+            self._moving = stance
+            self._swing_time = 0.0
+
+    def _observation(self) -> np.ndarray:
+        c = self.config
+        st = self._state
+        positions = self._positions
+        pelvis_height = 0.5 * (positions[0, 0, 1] + positions[1, 0, 1])
+        obs = np.empty(34, dtype=np.float32)
+        obs[0:12] = (positions - (st.pelvis_position[0], pelvis_height)).reshape(-1)
+        obs[12:17] = (pelvis_height, st.pelvis_angle, st.pelvis_velocity[0], st.pelvis_velocity[1], st.pelvis_angular_velocity)
+        obs[17:23] = st.joint_angles
+        obs[23:29] = st.joint_velocities
+        obs[29:31] = self._contacts
+        if c.alternate_legs:
+            obs[31:33] = (1.0, 0.0) if self._moving == 0 else (0.0, 1.0)
+        else:
+            obs[31:33] = 1.0
+        obs[33] = max(0.0, 1.0 - self._steps / c.max_episode_steps)
+        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
+
+    def _observation_bounds(self) -> spaces.Box:
+        """Finite bounds of every observation entry (values beyond them are clipped)."""
+        c = self.config
+        reach = 2.0 * c.body.standing_hip_height + c.body.hip_spacing
+        high = np.concatenate([
+            np.full(12, reach),
+            [5.0, math.pi, c.max_body_speed, c.max_body_speed, c.max_angular_speed],
+            np.full(6, 2 * math.pi),
+            np.full(6, 2 * c.max_angular_speed),
+            np.ones(5),
+        ]).astype(np.float32)
+        low = -high
+        low[12] = -reach
+        low[29:] = 0.0
+        self._obs_low, self._obs_high = low, high
+        return spaces.Box(low, high, dtype=np.float32)
+
+    def _info(self, moving: int, fell: bool, blowup: bool) -> Dict[str, Any]:
+        return {
+            "reward_terms": self._last_terms.as_dict(),
+            "moving_leg": LEGS[moving],
+            "next_moving_leg": LEGS[self._moving],
+            "distance": self.distance,
+            "fell": fell,
+            "physics_blowup": blowup,
+            "time": self._time,
+            "foot_contacts": self._contacts.copy(),
+        }
+
+
+__all__ = ["Exo2DEnv", "EnvConfig", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names"]

@@ -1,0 +1,194 @@
+"""Matplotlib drawings of the biped (case report Figure 1) and GIF writing with Pillow.
+
+Hip joints are blue, knees green, ankles red, as in the case report's Figure 1;
+the left leg is drawn dark, the right leg light. Matplotlib draws the scene with
+artists made once and updated every frame (re-plotting is about 10x slower).
+The text overlay (time, distance, the reward and its six terms) is stamped on
+the frame with Pillow, because matplotlib rasterises every glyph on every draw,
+which cost about 14 ms of a 21 ms frame. Every frame of a GIF shares one
+palette (Pillow's per-frame quantisation is most of a GIF's cost otherwise).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterable, List, Optional, Sequence, Union
+
+import numpy as np
+from matplotlib import font_manager
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
+from PIL import Image, ImageDraw, ImageFont
+
+from .body import Pose
+from .reward import TERM_NAMES, RewardTerms
+from .terrain import FlatTerrain
+
+HIP_COLOR = "tab:blue"
+"""Hip joints (case report Figure 1)."""
+KNEE_COLOR = "tab:green"
+"""Knee joints."""
+ANKLE_COLOR = "tab:red"
+"""Ankle joints."""
+LEG_COLORS = ("#333333", "#9a9a9a")
+"""Segments of the left and the right leg."""
+GROUND_TICK_SPACING = 0.5
+"""Metres between the ground's tick marks, which show motion under the following camera."""
+POSITIVE_COLOR = (44, 160, 44)
+"""Colour of a positive total reward in the overlay."""
+NEGATIVE_COLOR = (214, 39, 40)
+"""Colour of a negative total reward in the overlay."""
+
+
+class BipedRenderer:
+    """Draws frames of the biped with a camera that follows the pelvis.
+
+    Args:
+        width, height: frame size in pixels.
+        view_width: metres of ground visible across the frame.
+        human: also show every frame in a matplotlib window.
+        fps: frame rate of the window in human mode.
+    """
+
+    def __init__(self, width: int = 400, height: int = 300, view_width: float = 2.4, human: bool = False, fps: float = 30.0) -> None:
+        if width < 64 or height < 64:
+            raise ValueError(f"frame size must be at least 64 x 64 pixels, got {width} x {height}")
+        if not view_width > 0:
+            raise ValueError(f"view_width must be > 0 m, got {view_width!r}")
+        self.width, self.height, self.view_width = int(width), int(height), float(view_width)
+        self.view_height = self.view_width * self.height / self.width
+        self.fps = fps
+        dpi = 100
+        self.fig = Figure(figsize=(self.width / dpi, self.height / dpi), dpi=dpi)
+        FigureCanvasAgg(self.fig)
+        ax = self.fig.add_axes((0, 0, 1, 1))
+        ax.set_axis_off()
+        ax.set_aspect("equal")
+        self.ax = ax
+        (self._ground,) = ax.plot([], [], color="#6b4f2a", lw=2)
+        (self._ticks,) = ax.plot([], [], ls="", marker="|", ms=8, color="#6b4f2a")
+        self._pelvis = Polygon(np.zeros((4, 2)), closed=True, fc="#555555", ec="black", lw=1)
+        ax.add_patch(self._pelvis)
+        self._legs = [ax.plot([], [], color=color, lw=5, solid_capstyle="round")[0] for color in LEG_COLORS]
+        self._feet = [Polygon(np.zeros((3, 2)), closed=True, fc=color, ec="black", lw=1) for color in LEG_COLORS]
+        for foot in self._feet:
+            ax.add_patch(foot)
+        self._joints = [
+            ax.plot([], [], ls="", marker="o", ms=7, mec="black", mfc=color)[0]
+            for color in (HIP_COLOR, KNEE_COLOR, ANKLE_COLOR)
+        ]
+        scale = self.height / 300
+        mono = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans Mono"))
+        mono_bold = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans Mono", weight="bold"))
+        self._font = ImageFont.truetype(mono, max(8, round(10 * scale)))
+        self._caption_font = ImageFont.truetype(mono, max(8, round(11 * scale)))
+        self._total_font = ImageFont.truetype(mono_bold, max(9, round(14 * scale)))
+        self._window = None
+        if human:
+            import matplotlib.pyplot as plt  # only a window needs pyplot's global state
+
+            self._plt = plt
+            window = plt.figure(figsize=(self.width / dpi, self.height / dpi), dpi=dpi)
+            window_ax = window.add_axes((0, 0, 1, 1))
+            window_ax.set_axis_off()
+            self._window = (window, window_ax.imshow(np.zeros((self.height, self.width, 3), np.uint8)))
+            plt.show(block=False)
+
+    def draw(self, pose: Pose, terrain: FlatTerrain, terms: Optional[RewardTerms] = None, caption: str = "") -> np.ndarray:
+        """Draw one frame and return it as an (height, width, 3) uint8 array.
+
+        ``terms`` fills the reward overlay (left out when None); ``caption`` is
+        the line at the top.
+        """
+        centre_x = float(pose.pelvis[:, 0].mean())
+        x0, x1 = centre_x - self.view_width / 2, centre_x + self.view_width / 2
+        bottom = terrain.height_at(centre_x) - 0.1
+        self.ax.set_xlim(x0, x1)
+        self.ax.set_ylim(bottom, bottom + self.view_height)
+        profile = terrain.profile(x0 - 1.0, x1 + 1.0)
+        self._ground.set_data(profile[:, 0], profile[:, 1])
+        ticks = np.arange(np.ceil(x0 / GROUND_TICK_SPACING), np.floor(x1 / GROUND_TICK_SPACING) + 1) * GROUND_TICK_SPACING
+        self._ticks.set_data(ticks, [terrain.height_at(float(x)) - 0.02 for x in ticks])
+        self._pelvis.set_xy(pose.pelvis)
+        for leg in range(2):
+            self._legs[leg].set_data(pose.joints[leg, :, 0], pose.joints[leg, :, 1])
+            self._feet[leg].set_xy(pose.feet[leg])
+        for j, artist in enumerate(self._joints):
+            artist.set_data(pose.joints[:, j, 0], pose.joints[:, j, 1])
+        canvas = self.fig.canvas
+        canvas.draw()
+        image = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
+        self._overlay(ImageDraw.Draw(image), terms, caption)
+        frame = np.asarray(image).copy()
+        if self._window is not None:
+            window, shown = self._window
+            shown.set_data(frame)
+            window.canvas.draw_idle()
+            self._plt.pause(1.0 / self.fps)
+        return frame
+
+    def _overlay(self, draw: ImageDraw.ImageDraw, terms: Optional[RewardTerms], caption: str) -> None:
+        margin = round(0.02 * self.width)
+        if caption:
+            draw.text((self.width / 2, margin), caption, fill=(0, 0, 0), font=self._caption_font, anchor="ma")
+        if terms is None:
+            return
+        values = terms.as_dict()
+        top = round(0.1 * self.height)
+        lines = "\n".join(f"R_{name:<12s}{values[name]:+8.2f}" for name in TERM_NAMES)
+        draw.multiline_text((margin, top), lines, fill=(0, 0, 0), font=self._font)
+        colour = POSITIVE_COLOR if terms.total >= 0 else NEGATIVE_COLOR
+        draw.text((self.width - margin, top), f"R = {terms.total:+.2f}", fill=colour, font=self._total_font, anchor="ra")
+
+    def close(self) -> None:
+        """Close the window in human mode."""
+        if self._window is not None:
+            self._plt.close(self._window[0])
+            self._window = None
+
+
+Frames = Union[Sequence[np.ndarray], Iterable[np.ndarray]]
+
+
+def save_gif(frames: Frames, path: Union[str, os.PathLike], fps: float = 30.0) -> Path:
+    """Write ``frames`` (H x W x 3 uint8 arrays) to a looping GIF at ``path`` and return the path.
+
+    All frames share one 256-colour palette made from a sample of them. The file
+    is written to a temporary name and moved into place, so a half-written GIF
+    never replaces a good one.
+    """
+    frames = list(frames)
+    if not frames:
+        raise ValueError("save_gif needs at least one frame")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a number > 0, got {fps!r}")
+    first = np.asarray(frames[0])
+    for i, frame in enumerate(frames):
+        frame = np.asarray(frame)
+        if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3 or frame.shape != first.shape:
+            raise ValueError(
+                f"frame {i} must be a {first.shape} uint8 RGB array like frame 0, got {frame.shape} {frame.dtype}"
+            )
+    sample_idx = np.linspace(0, len(frames) - 1, num=min(len(frames), 8)).round().astype(int)
+    sample = np.concatenate([np.asarray(frames[i]) for i in sample_idx], axis=0)
+    palette = Image.fromarray(sample).quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    images: List[Image.Image] = [
+        Image.fromarray(np.asarray(frame)).quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames
+    ]
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        duration = int(round(1000.0 / fps))
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=duration, loop=0, optimize=False)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path

@@ -1,0 +1,215 @@
+"""The case report's biomechanical reward, eq. (3), as pure functions.
+
+    R = R_hip + R_knee + R_foot + R_forward + R_posture + R_inclination
+
+Every term is a small function of joint coordinates, named as in the paper, with
+its equation in the docstring. Nothing here touches the physics: a student can
+check each value with a pencil.
+
+Coordinates are metres in the *reward frame*: x forward, y up, and y = 0 at the
+nominal standing hip height, so with 0.4 m thigh and shank the standing ankle is
+at y = GROUND_POS = -0.8 m. Points are ``(x, y)`` pairs. The terms are
+evaluated on the hip ``h``, knee ``k`` and foot (ankle) ``f`` of the *moving*
+leg, the leg whose torques were applied in the step (case report 2.2).
+
+Errata (the paper is the source, not gospel):
+
+* The printed R_foot divides ``|h_y - h*|`` by 0.2, although its name, its
+  description ("keeping the feet close to the ground") and the constant
+  ``f* = GROUND_POS`` are all about the foot; the authors' code uses the foot
+  height. We use ``|f_y - f*|`` by default; ``RewardConfig(foot_term_uses_hip=True)``
+  gives the printed form.
+* ``h_x^prev`` is the *same* hip's previous x. Comparing the two different hips
+  (0.2 m apart) would pay ``C_fwd * 0.2 = +4`` every other step for nothing.
+* The two ``-2`` posture cases are printed as one case list; a pose can be in
+  both (knee above hip *and* foot above knee), so the penalties add up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Dict, Sequence, Tuple
+
+Point = Tuple[float, float]
+
+#: Foot target height f* (m): the standing ankle height in the reward frame,
+#: -(thigh + shank) with the case report's 0.4 m segments.
+GROUND_POS = -0.8
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Constants of the case report's reward (section 3.2); defaults are the paper's."""
+
+    hip_target: float = 0.0
+    """h*: hip target height (m), eq. R_hip."""
+    knee_target: float = -0.4
+    """k*: knee target height (m), eq. R_knee."""
+    foot_target: float = GROUND_POS
+    """f* = GROUND_POS: foot target height (m), eq. R_foot."""
+    c_hip: float = 2.0
+    """C_hip: weight of R_hip."""
+    c_knee: float = 1.5
+    """C_knee: weight of R_knee."""
+    c_foot: float = 1.0
+    """C_foot: weight of R_foot."""
+    foot_tolerance: float = 0.2
+    """The 0.2 m divisor of R_foot: the height error at which R_foot reaches 0."""
+    c_forward: float = 20.0
+    """C_fwd: reward per metre of forward hip motion in one step, eq. R_forward."""
+    knee_above_hip_penalty: float = -2.0
+    """R_posture when k_y > h_y."""
+    foot_above_knee_penalty: float = -2.0
+    """R_posture when f_y > k_y."""
+    foot_ahead_knee_behind_hip_penalty: float = -100.0
+    """R_posture addition when f_x > k_x and k_x < h_x."""
+    foot_ahead_of_knee_penalty: float = -10.0
+    """R_posture addition when f_x > k_x."""
+    c_inclination: float = 2.0
+    """Weight of R_inclination."""
+    inclination_limit_deg: float = 45.0
+    """Hip inclination (degrees) at which R_inclination reaches 0."""
+    hips_aligned_penalty: float = -1.0
+    """R_inclination when the two hips' x coincide (theta undefined)."""
+    foot_term_uses_hip: bool = False
+    """True gives R_foot as printed, with the hip height (see the module's errata)."""
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if name == "foot_term_uses_hip":
+                if not isinstance(value, bool):
+                    raise ValueError(f"RewardConfig.{name} must be True or False, got {value!r}")
+            elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"RewardConfig.{name} must be a finite number, got {value!r}")
+        for name in ("foot_tolerance", "inclination_limit_deg"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"RewardConfig.{name} must be > 0, got {getattr(self, name)!r}")
+
+
+TERM_NAMES = ("hip", "knee", "foot", "forward", "posture", "inclination")
+
+
+@dataclass(frozen=True)
+class RewardTerms:
+    """The six terms of eq. (3) for one step; ``total`` is their sum."""
+
+    hip: float
+    knee: float
+    foot: float
+    forward: float
+    posture: float
+    inclination: float
+
+    @property
+    def total(self) -> float:
+        """R = R_hip + R_knee + R_foot + R_forward + R_posture + R_inclination."""
+        return self.hip + self.knee + self.foot + self.forward + self.posture + self.inclination
+
+    def as_dict(self) -> Dict[str, float]:
+        """The six terms by name (without the total)."""
+        return {name: getattr(self, name) for name in TERM_NAMES}
+
+
+def r_hip(h_y: float, config: RewardConfig = RewardConfig()) -> float:
+    """R_hip = C_hip * max(0, 1 - |h_y - h*|): keep the hip at standing height."""
+    return config.c_hip * max(0.0, 1.0 - abs(h_y - config.hip_target))
+
+
+def r_knee(k_y: float, config: RewardConfig = RewardConfig()) -> float:
+    """R_knee = C_knee * max(0, 1 - |k_y - k*|): keep the knee at standing height."""
+    return config.c_knee * max(0.0, 1.0 - abs(k_y - config.knee_target))
+
+
+def r_foot(f_y: float, h_y: float, config: RewardConfig = RewardConfig()) -> float:
+    """R_foot = C_foot * max(0, 1 - |f_y - f*| / 0.2): keep the foot near the ground.
+
+    With ``config.foot_term_uses_hip`` the printed form ``max(0, 1 - |h_y - h*| / 0.2)``
+    is used instead (an erratum: see the module docstring).
+    """
+    if config.foot_term_uses_hip:
+        error = abs(h_y - config.hip_target)
+    else:
+        error = abs(f_y - config.foot_target)
+    return config.c_foot * max(0.0, 1.0 - error / config.foot_tolerance)
+
+
+def r_forward(h_x_curr: float, h_x_prev: float, config: RewardConfig = RewardConfig()) -> float:
+    """R_forward = C_fwd * (h_x^curr - h_x^prev) if h_x^curr > h_x^prev, else 0."""
+    dx = h_x_curr - h_x_prev
+    return config.c_forward * dx if dx > 0.0 else 0.0
+
+
+def r_posture(hip: Point, knee: Point, foot: Point, config: RewardConfig = RewardConfig()) -> float:
+    """R_posture: penalties for unrealistic leg configurations.
+
+    -2 if k_y > h_y (knee above hip); -2 if f_y > k_y (foot above knee);
+    additionally -100 if f_x > k_x and k_x < h_x (foot ahead of the knee while the
+    knee is behind the hip) and -10 if f_x > k_x (foot ahead of the knee).
+    All the penalties that apply add up.
+    """
+    h_x, h_y = hip
+    k_x, k_y = knee
+    f_x, f_y = foot
+    total = 0.0
+    if k_y > h_y:
+        total += config.knee_above_hip_penalty
+    if f_y > k_y:
+        total += config.foot_above_knee_penalty
+    if f_x > k_x and k_x < h_x:
+        total += config.foot_ahead_knee_behind_hip_penalty
+    if f_x > k_x:
+        total += config.foot_ahead_of_knee_penalty
+    return total
+
+
+def hip_inclination_deg(hip_left: Point, hip_right: Point) -> float:
+    """theta = arctan((h2_y - h1_y) / (h2_x - h1_x)) * 180 / pi, with h1 left, h2 right.
+
+    Raises ``ZeroDivisionError`` when the hips' x coincide (theta is undefined).
+    """
+    dx = hip_right[0] - hip_left[0]
+    dy = hip_right[1] - hip_left[1]
+    if dx == 0.0:
+        raise ZeroDivisionError("the two hips have the same x: the inclination is undefined")
+    return math.degrees(math.atan(dy / dx))
+
+
+def r_inclination(hip_left: Point, hip_right: Point, config: RewardConfig = RewardConfig()) -> float:
+    """R_inclination = 2 * max(0, 1 - |theta| / 45) if h2_x != h1_x, else -1."""
+    if hip_right[0] == hip_left[0]:
+        return config.hips_aligned_penalty
+    theta = hip_inclination_deg(hip_left, hip_right)
+    return config.c_inclination * max(0.0, 1.0 - abs(theta) / config.inclination_limit_deg)
+
+
+def reward_terms(
+    hip: Sequence[float],
+    knee: Sequence[float],
+    foot: Sequence[float],
+    hip_prev_x: float,
+    hip_left: Sequence[float],
+    hip_right: Sequence[float],
+    config: RewardConfig = RewardConfig(),
+) -> RewardTerms:
+    """All six terms of eq. (3) for the moving leg's ``hip``, ``knee`` and ``foot``.
+
+    Args:
+        hip, knee, foot: (x, y) of the moving leg's joints in the reward frame.
+        hip_prev_x: the same hip's x at the previous step.
+        hip_left, hip_right: (x, y) of both hips, for the inclination term.
+        config: the constants; the defaults are the paper's.
+    """
+    h = (float(hip[0]), float(hip[1]))
+    k = (float(knee[0]), float(knee[1]))
+    f = (float(foot[0]), float(foot[1]))
+    return RewardTerms(
+        hip=r_hip(h[1], config),
+        knee=r_knee(k[1], config),
+        foot=r_foot(f[1], h[1], config),
+        forward=r_forward(h[0], float(hip_prev_x), config),
+        posture=r_posture(h, k, f, config),
+        inclination=r_inclination(
+            (float(hip_left[0]), float(hip_left[1])), (float(hip_right[0]), float(hip_right[1])), config
+        ),
+    )

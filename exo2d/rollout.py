@@ -1,0 +1,106 @@
+"""Running a policy in the env: the built-in ``random`` and ``zero`` policies, episodes and GIFs."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Union
+
+import numpy as np
+
+from .env import Exo2DEnv
+from .errors import Exo2DError
+
+Policy = Callable[[np.ndarray], np.ndarray]
+"""A policy maps an observation to an action in [-1, 1]^6."""
+
+BUILTIN_POLICIES = ("random", "zero")
+"""Policies that need no model file."""
+
+
+def zero_policy(observation: np.ndarray) -> np.ndarray:
+    """No torque at all: the stance springs alone hold the body up."""
+    return np.zeros(6, dtype=np.float32)
+
+
+class RandomPolicy:
+    """Uniformly random torques, reproducible from ``seed``."""
+
+    def __init__(self, seed: Optional[int] = None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        return self._rng.uniform(-1.0, 1.0, size=6).astype(np.float32)
+
+
+def get_policy(name: str, seed: Optional[int] = None) -> Policy:
+    """The policy called ``name``: one of ``BUILTIN_POLICIES``."""
+    if name == "zero":
+        return zero_policy
+    if name == "random":
+        return RandomPolicy(seed)
+    raise Exo2DError(f"unknown policy {name!r}: expected one of {', '.join(BUILTIN_POLICIES)}")
+
+
+@dataclass
+class Episode:
+    """What one rollout produced."""
+
+    rewards: List[float] = field(default_factory=list)
+    """Reward of every step."""
+    infos: List[Dict[str, Any]] = field(default_factory=list)
+    """``info`` of every step."""
+    frames: List[np.ndarray] = field(default_factory=list)
+    """Rendered frames (reset frame first) when rendering was asked for."""
+    terminated: bool = False
+    """Whether the episode ended in a fall or a blow-up (not by time)."""
+
+    @property
+    def total_reward(self) -> float:
+        """Sum of the rewards."""
+        return float(np.sum(self.rewards))
+
+    @property
+    def distance(self) -> float:
+        """Pelvis x progress at the end (m)."""
+        return float(self.infos[-1]["distance"]) if self.infos else 0.0
+
+
+def run_episode(env: Exo2DEnv, policy: Policy, seed: Optional[int] = None, seconds: Optional[float] = None,
+                render: bool = False) -> Episode:
+    """Run ``policy`` from ``env.reset(seed=seed)`` until the episode ends or ``seconds`` pass."""
+    episode = Episode()
+    obs, _ = env.reset(seed=seed)
+    if render:
+        episode.frames.append(env.render())
+    max_steps = None if seconds is None else int(round(seconds * env.config.control_hz))
+    while max_steps is None or len(episode.rewards) < max_steps:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        episode.rewards.append(reward)
+        episode.infos.append(info)
+        if render:
+            episode.frames.append(env.render())
+        if terminated or truncated:
+            episode.terminated = terminated
+            break
+    return episode
+
+
+def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds: float = 10.0, seed: int = 0,
+               env_options: Optional[Dict[str, Any]] = None) -> Episode:
+    """Roll ``policy`` out for ``seconds`` (or until a fall), drawing every step, and write a GIF to ``out``."""
+    from .render import save_gif
+
+    if not (np.isfinite(seconds) and seconds > 0):
+        raise Exo2DError(f"seconds must be > 0, got {seconds!r}")
+    if isinstance(policy, str):
+        policy = get_policy(policy, seed=seed)
+    options = {"max_episode_seconds": max(seconds, 1.0 / 30.0), **(env_options or {})}
+    env = Exo2DEnv(render_mode="rgb_array", **options)
+    try:
+        episode = run_episode(env, policy, seed=seed, seconds=seconds, render=True)
+    finally:
+        env.close()
+    save_gif(episode.frames, Path(out), fps=env.metadata["render_fps"])
+    return episode

@@ -1,0 +1,16 @@
+site_name: exo2d
+site_description: Learn biped / exoskeleton gait control with reinforcement learning
+repo_name: exo2d
+theme:
+  name: material
+nav:
+  - Home: index.md
+  - Reference:
+      - The env: reference/env.md
+      - The reward: reference/reward.md
+      - The CLI: reference/cli.md
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true

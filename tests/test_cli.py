@@ -1,0 +1,68 @@
+"""The ``exo2d`` command, run as a user runs it."""
+
+import json
+import subprocess
+import sys
+
+from PIL import Image
+
+import exo2d
+from exo2d.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_version():
+    result = run("--version")
+    assert result.returncode == 0 and result.stdout.strip() == f"exo2d {exo2d.__version__}"
+
+
+def test_help_and_import_pull_in_no_heavy_library():
+    code = (
+        "import sys, contextlib, io, exo2d, exo2d.cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n"
+        "        exo2d.cli.main(['--help'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "heavy = ['torch', 'stable_baselines3', 'sklearn', 'matplotlib']\n"
+        "print(json.dumps([m for m in heavy if m in sys.modules]))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", "import json\n" + code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout) == []
+
+
+def test_render_writes_a_gif(tmp_path):
+    out = tmp_path / "zero.gif"
+    result = run("render", "zero", "--seconds", "0.5", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert str(out) in result.stdout and "did not fall" in result.stdout
+    with Image.open(out) as gif:
+        assert gif.n_frames == 16
+
+
+def test_unknown_policy_is_a_one_line_error(tmp_path):
+    result = run("render", "dance", "--out", str(tmp_path / "x.gif"))
+    assert result.returncode == 2
+    assert result.stderr.strip() == "exo2d: error: unknown policy 'dance': expected one of random, zero"
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_bad_seconds_is_refused(capsys):
+    try:
+        main(["render", "zero", "--seconds", "-2"])
+    except SystemExit as exc:
+        assert exc.code == 2
+    assert "expected a number > 0" in capsys.readouterr().err
+
+
+def test_unwritable_output_is_a_one_line_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = run("render", "zero", "--seconds", "0.2", "--out", str(blocker / "x.gif"))
+    assert result.returncode == 2
+    assert result.stderr.startswith("exo2d: error:") and len(result.stderr.strip().splitlines()) == 1

@@ -1,0 +1,313 @@
+"""The env with real Pymunk physics: API, determinism, alternation, episode ends, bad input."""
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+import pytest
+
+import exo2d
+from exo2d.body import Biped, BodyConfig
+from exo2d.env import EnvConfig, Exo2DEnv, observation_names
+from exo2d.reward import GROUND_POS, reward_terms
+
+
+def rollout(env, actions, seed):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, *_ = env.step(a)
+        out.append(obs)
+    return np.array(out)
+
+
+def random_actions(n, seed=0):
+    return np.random.default_rng(seed).uniform(-1, 1, size=(n, 6)).astype(np.float32)
+
+
+def test_registered_with_gymnasium():
+    env = gym.make(exo2d.ENV_ID)
+    assert isinstance(env.unwrapped, Exo2DEnv)
+    assert env.action_space.shape == (6,)
+    assert env.observation_space.shape == (34,) == (len(observation_names()),)
+    env.close()
+
+
+def test_gymnasium_check_env_passes():
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any checker warning fails the test
+        check_env(gym.make(exo2d.ENV_ID, render_mode="rgb_array").unwrapped, skip_render_check=False)
+
+
+def test_sb3_check_env_passes():
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(Exo2DEnv(), warn=True)
+
+
+def test_reset_pose_matches_the_reward_frame():
+    env = Exo2DEnv(reset_noise_rad=0.0)
+    obs, info = env.reset(seed=0)
+    p = env.joint_positions()
+    assert p[:, 0, 1] == pytest.approx([0.0, 0.0], abs=2e-3)  # hips at standing height
+    assert p[:, 1, 1] == pytest.approx([-0.4, -0.4], abs=2e-3)  # knees at k*
+    assert p[:, 2, 1] == pytest.approx([GROUND_POS] * 2, abs=2e-3)  # ankles at f*
+    assert p[1, 0, 0] - p[0, 0, 0] == pytest.approx(0.2)  # hips 0.2 m apart, left behind
+    assert info["next_moving_leg"] == "left"
+    names = env.observation_names
+    assert obs[names.index("time_remaining")] == 1.0
+    assert obs[names.index("next_drives_left")] == 1.0 and obs[names.index("next_drives_right")] == 0.0
+
+
+def test_same_seed_same_actions_same_observations():
+    actions = random_actions(90)
+    a = rollout(Exo2DEnv(alternate_legs=False, fall_height=-10, fall_tilt_deg=179), actions, seed=3)
+    b = rollout(Exo2DEnv(alternate_legs=False, fall_height=-10, fall_tilt_deg=179), actions, seed=3)
+    np.testing.assert_array_equal(a, b)
+    c = rollout(Exo2DEnv(alternate_legs=False, fall_height=-10, fall_tilt_deg=179), actions, seed=4)
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_reset_clears_the_previous_episode():
+    env = Exo2DEnv()
+    first = rollout(env, random_actions(20), seed=5)
+    rollout(env, random_actions(50, seed=1), seed=9)
+    again = rollout(env, random_actions(20), seed=5)
+    np.testing.assert_array_equal(first, again)
+
+
+def test_only_the_moving_legs_torques_are_applied():
+    env = Exo2DEnv()
+    base = random_actions(6, seed=2)
+    ref = rollout(env, base, seed=1)
+    legs = []
+    env.reset(seed=1)
+    for a in base:
+        legs.append(env.next_moving_leg)
+        env.step(a)
+    assert legs == ["left", "right"] * 3  # the paper's alternation, every step
+    changed = base.copy()
+    for k, leg in enumerate(legs):
+        stance = slice(3, 6) if leg == "left" else slice(0, 3)
+        changed[k, stance] = -changed[k, stance]
+    np.testing.assert_array_equal(ref, rollout(env, changed, seed=1))
+    # ...while changing the moving leg's action does change the next step.
+    moved = base.copy()
+    moved[0, 0:3] = -moved[0, 0:3]
+    assert not np.array_equal(ref[1], rollout(env, moved, seed=1)[1])
+
+
+def test_all_six_torques_apply_without_alternation():
+    base = random_actions(1, seed=2)
+    changed = base.copy()
+    changed[0, 3:6] = -changed[0, 3:6]  # the right leg is the "stance" leg of step 0
+    env = Exo2DEnv(alternate_legs=False)
+    assert not np.array_equal(rollout(env, base, seed=1)[1], rollout(env, changed, seed=1)[1])
+    obs, _ = env.reset(seed=1)
+    names = env.observation_names
+    assert obs[names.index("next_drives_left")] == obs[names.index("next_drives_right")] == 1.0
+
+
+def test_info_reward_terms_are_the_reward_of_the_moving_leg():
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        before = env.joint_positions()
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-0.3, 0.3, 6))
+        m = ("left", "right").index(info["moving_leg"])
+        p = env.joint_positions()
+        expected = reward_terms(p[m, 0], p[m, 1], p[m, 2], before[m, 0, 0], p[0, 0], p[1, 0])
+        assert info["reward_terms"] == pytest.approx(expected.as_dict())
+        assert sum(info["reward_terms"].values()) == pytest.approx(reward)
+        assert set(info) >= {"reward_terms", "moving_leg", "next_moving_leg", "distance", "fell"}
+        if terminated or truncated:
+            break
+
+
+@pytest.mark.parametrize("rule", ["step", "timer", "touchdown"])
+def test_zero_torque_stands_on_the_stance_springs_or_falls_cleanly(rule):
+    env = Exo2DEnv(switch_rule=rule, max_episode_seconds=3.0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(env.config.max_episode_steps):
+        obs, reward, terminated, truncated, info = env.step(np.zeros(6))
+        assert np.isfinite(obs).all() and math.isfinite(reward)
+        if terminated or truncated:
+            break
+    if rule == "step":  # both legs held in turn: the body stands the whole time
+        assert truncated and not terminated and not info["fell"]
+
+
+def test_timer_rule_switches_every_period():
+    env = Exo2DEnv(switch_rule="timer", switch_period_s=0.2)  # 6 control steps at 30 Hz
+    env.reset(seed=0)
+    legs = []
+    for _ in range(18):
+        legs.append(env.next_moving_leg)
+        *_, info = env.step(np.zeros(6))
+        if info["fell"]:
+            break
+    assert legs[:12] == ["left"] * 6 + ["right"] * 6
+
+
+def test_a_fall_terminates_the_episode():
+    env = Exo2DEnv(alternate_legs=False)  # nothing holds an unpowered body up
+    env.reset(seed=0)
+    for step in range(300):
+        obs, reward, terminated, truncated, info = env.step(np.zeros(6))
+        if terminated:
+            break
+    assert terminated and info["fell"] and not truncated
+    height = obs[env.observation_names.index("pelvis_height")]
+    tilt = abs(math.degrees(obs[env.observation_names.index("pelvis_angle")]))
+    assert height < env.config.fall_height or tilt > env.config.fall_tilt_deg
+    assert step < 60  # an unpowered biped collapses within 2 s
+
+
+def test_truncated_at_the_maximum_episode_time():
+    env = Exo2DEnv(max_episode_seconds=0.5)
+    env.reset(seed=0)
+    for step in range(1, 100):
+        obs, reward, terminated, truncated, info = env.step(np.zeros(6))
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and step == 15
+    assert info["time"] == pytest.approx(0.5)
+    assert obs[env.observation_names.index("time_remaining")] == 0.0
+
+
+def test_a_physics_blow_up_ends_the_episode_with_a_finite_observation():
+    env = Exo2DEnv()
+    obs, _ = env.reset(seed=0)
+    env.biped.pelvis.velocity = (1e3, 0.0)  # as if the solver had exploded
+    obs2, reward, terminated, truncated, info = env.step(np.zeros(6))
+    assert terminated and info["physics_blowup"] and reward == 0.0
+    assert np.isfinite(obs2).all()
+
+
+def test_distance_grows_when_the_body_is_pushed_forward():
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    for body in env.biped._bodies:
+        body.velocity = (0.5, 0.0)
+    *_, info = env.step(np.zeros(6))
+    assert info["distance"] > 0.0
+    assert info["reward_terms"]["forward"] > 0.0
+
+
+@pytest.mark.parametrize(
+    "action, message",
+    [
+        (np.array([0, 0, np.nan, 0, 0, 0]), "l_foot=nan"),
+        (np.array([0, 0, 0, np.inf, 0, 0]), "finite"),
+        (np.zeros(5), r"shape \(6,\)"),
+        (np.zeros((2, 6)), r"shape \(6,\)"),
+        ("left", "6 numbers"),
+    ],
+)
+def test_bad_actions_raise_a_clear_error(action, message):
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(action)
+
+
+def test_out_of_range_actions_are_clipped():
+    a = rollout(Exo2DEnv(), [np.full(6, 5.0)], seed=0)
+    b = rollout(Exo2DEnv(), [np.ones(6)], seed=0)
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"switch_rule": "sometimes"}, "switch_rule"),
+        ({"physics_hz": 100.0}, "whole multiple"),
+        ({"max_episode_seconds": 0}, "max_episode_seconds"),
+        ({"stance_stiffness": (1.0, 2.0)}, "stance_stiffness"),
+        ({"first_moving_leg": "middle"}, "first_moving_leg"),
+        ({"speed": 3}, "unknown Exo2DEnv option"),
+        ({"body": BodyConfig(thigh_length=0.45), "alternate_legs": "yes"}, "alternate_legs"),
+    ],
+)
+def test_invalid_config_is_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Exo2DEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"thigh_length": -0.4}, "thigh_length"),
+        ({"max_knee_torque": float("nan")}, "max_knee_torque"),
+        ({"knee_range_deg": (0.0, -140.0)}, "knee_range_deg"),
+        ({"hip_range_deg": (10.0, 120.0)}, "contain 0"),
+    ],
+)
+def test_invalid_body_parameters_are_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        BodyConfig(**kwargs)
+
+
+def test_another_body_changes_the_standing_height():
+    tall = BodyConfig(thigh_length=0.48, shank_length=0.45)
+    env = Exo2DEnv(body=tall, reset_noise_rad=0.0)
+    env.reset(seed=0)
+    p = env.joint_positions()
+    assert p[:, 2, 1] == pytest.approx([-0.93, -0.93], abs=2e-3)
+    assert tall.standing_hip_height == pytest.approx(0.06 + 0.93)
+
+
+def test_knees_never_hyperextend_and_joints_stay_in_range():
+    env = Exo2DEnv(alternate_legs=False, fall_height=-10, fall_tilt_deg=179, max_episode_seconds=4)
+    env.reset(seed=0)
+    names = env.observation_names
+    ranges = env.config.body.joint_ranges
+    idx = [names.index(f"{j}_angle") for j in ("l_hip", "l_knee", "l_foot", "r_hip", "r_knee", "r_foot")]
+    for a in random_actions(120, seed=7):
+        obs, *_ = env.step(a)
+        angles = obs[idx]
+        # Pymunk's limits are soft: they act once violated, so allow 0.1 rad (6 degrees).
+        assert np.all(angles >= ranges[:, 0] - 0.1) and np.all(angles <= ranges[:, 1] + 0.1)
+        assert angles[1] <= 0.1 and angles[4] <= 0.1
+
+
+def test_joint_motors_apply_the_commanded_torque():
+    space = pymunk.Space()
+    body = Biped(space, BodyConfig(), np.zeros(6), ground_height=lambda x: -10.0)  # floating, no ground
+    torques = [80.0, -40.0, 2.0, 0.0, 20.0, -3.0]  # small ankle torques: a light foot reaches the speed limit within a substep
+    body.set_torques(torques)
+    dt = 1 / 240
+    space.step(dt)
+    applied = [motor.impulse / dt for motor in body.motors]
+    assert applied == pytest.approx([abs(t) for t in torques], rel=1e-9)
+    # Each torque acts on the child in its own direction (equal and opposite on the parent).
+    for _ in range(10):
+        space.step(dt)
+    angles = body.joint_angles()
+    assert np.all(np.sign(angles[[0, 1, 2, 4, 5]]) == np.sign([80.0, -40.0, 2.0, 20.0, -3.0]))
+    momentum = sum(b.mass * np.array(b.velocity) for b in body._bodies)
+    assert np.allclose(momentum, 0.0, atol=1e-9)  # internal torques do not push the body
+
+
+def test_actuators_stop_adding_speed_at_their_speed_limit():
+    space = pymunk.Space()
+    config = BodyConfig(max_knee_speed=5.0)
+    body = Biped(space, config, np.zeros(6), ground_height=lambda x: -10.0)
+    body.set_torques([0.0, -80.0, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(12):
+        space.step(1 / 240)
+    assert body.state().joint_velocities[1] == pytest.approx(-5.0, abs=0.05)
+
+
+def test_body_shapes_never_collide_with_each_other():
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    groups = {shape.filter.group for shape in env.biped._shapes}
+    assert groups == {1}

@@ -1,0 +1,92 @@
+"""Frames and GIFs, drawn with real matplotlib and written with real Pillow."""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from exo2d.env import Exo2DEnv
+from exo2d.render import ANKLE_COLOR, HIP_COLOR, KNEE_COLOR, BipedRenderer, save_gif
+from exo2d.rollout import render_gif
+from matplotlib.colors import to_rgb
+
+
+def colour_present(frame, colour, tolerance=12):
+    target = np.array(to_rgb(colour)) * 255
+    return bool((np.abs(frame.astype(int) - target).max(axis=2) < tolerance).any())
+
+
+def test_render_gives_an_rgb_frame_with_the_papers_joint_colours():
+    env = Exo2DEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.shape == (300, 400, 3)
+    for colour in (HIP_COLOR, KNEE_COLOR, ANKLE_COLOR):
+        assert colour_present(frame, colour)
+    env.step(np.zeros(6))
+    assert not np.array_equal(frame, env.render())  # the overlay and the pose are redrawn
+
+
+def test_the_camera_follows_the_pelvis():
+    env = Exo2DEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    before = env.render()
+    for body in env.biped._bodies:
+        body.position += (5.0, 0.0)  # move the whole body 5 m forward
+    env.step(np.zeros(6))
+    after = env.render()
+    # The walker stays in view (its joint colours are still drawn).
+    assert colour_present(after, HIP_COLOR) and colour_present(after, ANKLE_COLOR)
+    assert before.shape == after.shape
+
+
+def test_render_without_a_mode_warns_and_returns_none():
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
+def test_renderer_size_is_configurable():
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    frame = BipedRenderer(width=320, height=200).draw(env.biped.pose(), env.config.terrain)
+    assert frame.shape == (200, 320, 3)
+
+
+def test_save_gif_writes_a_gif_that_reads_back(tmp_path):
+    env = Exo2DEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    frames = [env.render()]
+    for _ in range(9):
+        env.step(np.zeros(6))
+        frames.append(env.render())
+    path = save_gif(frames, tmp_path / "sub" / "walk.gif", fps=10)
+    with Image.open(path) as gif:
+        assert gif.format == "GIF" and gif.size == (400, 300)
+        assert gif.n_frames == 10
+        assert gif.info["duration"] == 100
+        gif.seek(5)
+        shown = np.asarray(gif.convert("RGB"))
+    assert np.abs(shown.astype(int) - frames[5].astype(int)).mean() < 3  # one shared palette, little loss
+    assert not list(tmp_path.glob("sub/.*tmp"))  # no temporary file left behind
+
+
+@pytest.mark.parametrize(
+    "frames, message",
+    [
+        ([], "at least one frame"),
+        ([np.zeros((10, 10, 3), np.uint8), np.zeros((10, 12, 3), np.uint8)], "frame 1"),
+        ([np.zeros((10, 10, 3), np.float32)], "uint8"),
+    ],
+)
+def test_save_gif_refuses_bad_frames(tmp_path, frames, message):
+    with pytest.raises(ValueError, match=message):
+        save_gif(frames, tmp_path / "x.gif")
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_render_gif_of_a_builtin_policy(tmp_path):
+    episode = render_gif("zero", tmp_path / "zero.gif", seconds=1.0, seed=0)
+    assert len(episode.frames) == 31 and not episode.terminated
+    with Image.open(tmp_path / "zero.gif") as gif:
+        assert gif.n_frames == 31
