@@ -8,6 +8,7 @@ nav:
   - Reference:
       - The env: reference/env.md
       - The reward: reference/reward.md
+      - Activity recognition: reference/har.md
       - The CLI: reference/cli.md
 markdown_extensions:
   - admonition

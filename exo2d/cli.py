@@ -35,6 +35,76 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _window_sizes(text: str) -> List[int]:
+    try:
+        sizes = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected window sizes like 64,128,256, got {text!r}") from None
+    if not sizes or min(sizes) < 2:
+        raise argparse.ArgumentTypeError(f"expected window sizes of at least 2 samples, got {text!r}")
+    return sizes
+
+
+def _cmd_har_make_data(args: argparse.Namespace) -> int:
+    from .imu import make_dataset
+
+    paths = make_dataset(args.out_dir, subjects=args.subjects, seed=args.seed, seconds=args.seconds)
+    print(f"wrote {len(paths)} CSV files to {args.out_dir} ({args.seconds:g} s of each of 5 activities per subject, 50 Hz)")
+    return 0
+
+
+def _cmd_har_train(args: argparse.Namespace) -> int:
+    from . import har
+
+    recordings = har.load_recordings(args.data, rate_hz=args.rate)
+    windows = har.segment(recordings, har.WindowConfig(args.rate, args.window, args.overlap))
+    print(f"{len(recordings)} files, {len(windows)} windows of {args.window} samples "
+          f"({windows.config.seconds:.2f} s, {args.overlap:.0%} overlap)")
+    held_out_model, result = har.evaluate(windows, args.classifier, args.split, seed=args.seed)
+    print(result.summary())
+    model = har.train_model(windows, args.classifier, args.split, seed=args.seed)
+    model.save(args.out)
+    print(f"wrote {args.out}: {args.classifier} refitted on all {len(windows)} windows "
+          f"(the scores above are from the held-out {args.split} split)")
+    if args.report:
+        written = har.write_report(args.report, windows, model, result, args.split, seed=args.seed)
+        print(f"wrote the report to {args.report}: {', '.join(p.name for p in written)}")
+    return 0
+
+
+def _cmd_har_evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from . import har
+
+    model = har.HARModel.load(args.model)
+    recordings = har.load_recordings(args.data, rate_hz=model.windows.rate_hz)
+    result = har.evaluate_model(model, recordings)
+    print(json.dumps(result.to_dict(), indent=2) if args.json else result.summary())
+    return 0
+
+
+def _cmd_har_predict(args: argparse.Namespace) -> int:
+    from . import har
+
+    model = har.HARModel.load(args.model)
+    recording = har.read_csv(args.file, rate_hz=model.windows.rate_hz, require_activity=False)
+    print("start_s\tend_s\tactivity")
+    for start, end, label in model.predict_recording(recording):
+        print(f"{start:.2f}\t{end:.2f}\t{label}")
+    return 0
+
+
+def _cmd_har_sweep(args: argparse.Namespace) -> int:
+    from . import har
+
+    recordings = har.load_recordings(args.data, rate_hz=args.rate)
+    rows = har.window_sweep(recordings, args.windows, args.classifier, args.split, seed=args.seed,
+                            rate_hz=args.rate, overlap=args.overlap)
+    print(har.sweep_table(rows))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``exo2d`` command."""
     parser = argparse.ArgumentParser(
@@ -51,6 +121,49 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
     render.add_argument("--seed", type=int, default=0, help="seed of the reset and of the random policy (default: 0)")
     render.set_defaults(func=_cmd_render)
+
+    trust = "A model file is a pickle: loading it executes code, so use only model files you trust."
+    har = sub.add_parser("har", help="human activity recognition from IMU CSV files",
+                         description="Human activity recognition from IMU CSV files (HAR paper, section 2.1).")
+    har_sub = har.add_subparsers(dest="har_command", metavar="HAR_COMMAND", required=True)
+    make = har_sub.add_parser("make-data", help="write synthetic IMU recordings of the five activities")
+    make.add_argument("out_dir", metavar="OUT_DIR")
+    make.add_argument("--subjects", type=int, default=6, help="subjects, one CSV file each (default: 6)")
+    make.add_argument("--seconds", type=_positive_float, default=30.0, help="seconds per activity (default: 30)")
+    make.add_argument("--seed", type=int, default=0)
+    make.set_defaults(func=_cmd_har_make_data)
+
+    def data_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them ('sample': the shipped data)")
+        p.add_argument("--rate", type=_positive_float, default=50.0, help="sampling rate in Hz (default: 50)")
+        p.add_argument("--overlap", type=float, default=0.5, help="window overlap in [0, 1) (default: 0.5)")
+        p.add_argument("--classifier", choices=("svm", "rf"), default="svm", help="RBF SVM or random forest (default: svm)")
+        p.add_argument("--split", choices=("random", "subject"), default="random",
+                       help="hold out random windows (the paper) or whole subjects (default: random)")
+        p.add_argument("--seed", type=int, default=0)
+
+    train = har_sub.add_parser("train", help="evaluate a classifier, then fit it on all the data and save it")
+    data_options(train)
+    train.add_argument("--window", type=int, default=128, help="samples per window (default: 128)")
+    train.add_argument("--out", required=True, metavar="MODEL", help="model file to write")
+    train.add_argument("--report", metavar="DIR", help="folder for the confusion matrix, tables and learning curve")
+    train.set_defaults(func=_cmd_har_train)
+
+    evaluate = har_sub.add_parser("evaluate", help="score a saved model on labelled data", description=trust)
+    evaluate.add_argument("model", metavar="MODEL")
+    evaluate.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them ('sample': the shipped data)")
+    evaluate.add_argument("--json", action="store_true", help="print the scores as JSON")
+    evaluate.set_defaults(func=_cmd_har_evaluate)
+
+    predict = har_sub.add_parser("predict", help="label every window of a recording", description=trust)
+    predict.add_argument("model", metavar="MODEL")
+    predict.add_argument("file", metavar="FILE.csv")
+    predict.set_defaults(func=_cmd_har_predict)
+
+    sweep = har_sub.add_parser("sweep", help="accuracy and processing time against window size (paper Table 2)")
+    data_options(sweep)
+    sweep.add_argument("--windows", type=_window_sizes, default=[64, 128, 256], help="sizes (default: 64,128,256)")
+    sweep.set_defaults(func=_cmd_har_sweep)
     return parser
 
 
@@ -66,6 +179,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     except KeyboardInterrupt:
         print("exo2d: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of our output went away (e.g. `| head`)
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (ValueError, OSError) as exc:  # Exo2DError is a ValueError
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"exo2d: error: {message}", file=sys.stderr)
