@@ -360,6 +360,18 @@ class Biped:
                     motor.rate = -self._speeds[j] if torque >= 0 else self._speeds[j]
                 self._torques[j] = torque
 
+    def set_servos(self, rates: Sequence[float], max_torques: Sequence[float]) -> None:
+        """Drive each joint at angular velocity ``rates`` (rad/s, action order) with at most ``max_torques`` (N m).
+
+        The position-controlled actuator of ``action_mode="position"``: the env
+        sets the rate from the angle error every control step.
+        """
+        for j, (rate, limit) in enumerate(zip(rates, max_torques)):
+            motor = self.motors[j]
+            motor.rate = -float(rate)  # SimpleMotor drives child.w - parent.w towards -rate
+            motor.max_force = float(limit)
+            self._torques[j] = math.nan  # the torque cache no longer describes the motor
+
     def hold(self, leg: int, angles: Sequence[float], stiffness: Sequence[float], damping: Sequence[float]) -> None:
         """Hold leg ``leg`` (0 left, 1 right) at joint ``angles`` (hip, knee, ankle; rad) with springs.
 
@@ -403,14 +415,26 @@ class Biped:
         """Joint angles (rad) in the action's order, shape (6,)."""
         return np.array([child.angle - parent.angle for parent, child in self._joints])
 
-    def foot_contacts(self) -> np.ndarray:
-        """1.0 where a foot touches anything outside the body (the ground), shape (2,)."""
+    def foot_contacts(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Per foot (left, right): 1.0 where it touches the ground, and its slip speed (m/s).
+
+        The slip speed is the mean horizontal speed of the sole at its contact
+        points: rolling over the heel or the toe does not slip, sliding does.
+        """
         contacts = np.zeros(2)
+        slip = np.zeros(2)
         for leg, foot in enumerate(self.feet):
-            touching: List[bool] = []
-            foot.each_arbiter(lambda arbiter: touching.append(True))
-            contacts[leg] = 1.0 if touching else 0.0
-        return contacts
+            speeds: List[float] = []
+
+            def collect(arbiter: pymunk.Arbiter) -> None:
+                for point in arbiter.contact_point_set.points:
+                    speeds.append(abs(foot.velocity_at_world_point(point.point_a).x))
+
+            foot.each_arbiter(collect)
+            if speeds:
+                contacts[leg] = 1.0
+                slip[leg] = sum(speeds) / len(speeds)
+        return contacts, slip
 
     def pose(self) -> Pose:
         """The world outline of every segment, for drawing."""

@@ -27,11 +27,70 @@ def _positive_float(text: str) -> float:
 def _cmd_render(args: argparse.Namespace) -> int:
     from .rollout import render_gif
 
-    episode = render_gif(args.policy, args.out, seconds=args.seconds, seed=args.seed)
+    episode = render_gif(args.model, args.out, seconds=args.seconds, seed=args.seed)
     end = "fell" if episode.terminated else "did not fall"
     seconds = episode.infos[-1]["time"] if episode.infos else 0.0
     print(f"wrote {args.out}: {len(episode.frames)} frames, {seconds:.1f} s, "
           f"distance {episode.distance:+.2f} m, return {episode.total_reward:.1f}, {end}")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from .presets import get_preset
+    from .train import train
+
+    preset = get_preset(args.preset)
+    out = args.out or f"runs/{preset.name}"
+    steps = args.steps if args.steps is not None else preset.total_timesteps
+    what = "resuming" if args.resume else "training"
+    print(f"{what} preset {preset.name!r} for {steps:,} steps into {out} (Ctrl-C saves and stops)")
+    result = train(preset, out, steps=steps, seed=args.seed, n_envs=args.n_envs, resume=args.resume,
+                   progress_bar=not args.no_progress)
+    state = "interrupted at" if result.interrupted else "trained"
+    print(f"{state} {result.steps:,} steps in {result.wall_s:.0f} s; wrote {out}/policy.zip, progress.csv, "
+          f"learning_curve.png, training.gif and checkpoints/")
+    for c in result.checkpoints:
+        print(f"  checkpoint {c['steps']:>9,} steps: {c['distance_m']:+6.2f} m  {c['gif']}")
+    return 130 if result.interrupted else 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from . import gait
+    from .policies import load_policy
+
+    policy = load_policy(args.model)
+    overrides = {"max_episode_seconds": args.seconds} if args.seconds else {}
+    result = gait.evaluate(policy, policy.make_env(**overrides), episodes=args.episodes, seed=args.seed)
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(f"{args.model}: {result['episodes']} episodes of up to {policy.make_env(**overrides).config.max_episode_seconds:g} s")
+    print(f"  distance {result['mean_distance_m']:.2f} m, speed {result['mean_speed_mps']:.2f} m/s, "
+          f"fall rate {result['fall_rate']:.0%}, episode {result['mean_episode_s']:.1f} s, return {result['mean_return']:.1f}")
+    print(f"  steps {result['step_frequency_hz']:.2f}/s, foot slip {100 * result['foot_slip_m_per_step']:.1f} cm per step, "
+          f"swing clearance {100 * result['swing_clearance_m']:.1f} cm")
+    print("  mean reward terms per step: " + ", ".join(f"{k} {v:+.2f}" for k, v in result["reward_terms"].items()))
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .rollout import render_gif
+
+    episode = render_gif("walk", args.out, seconds=args.seconds, seed=args.seed)
+    print(f"wrote {args.out}: the bundled 'walk' policy, {episode.infos[-1]['time']:.1f} s, "
+          f"distance {episode.distance:+.2f} m")
     return 0
 
 
@@ -114,15 +173,42 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"exo2d {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
+    model_help = "a training folder (or its policy.zip), a bundled policy (walk, case-report), or random / zero"
+    trust = "A model file is a pickle: loading it executes code, so use only model files you trust."
+
+    train = sub.add_parser("train", help="train a PPO policy (gamma = 1) and draw its progress",
+                           description="Train a PPO policy with a preset; Ctrl-C saves and stops, --resume continues.")
+    train.add_argument("--preset", default="walk", help="case-report, walk or quick (default: walk)")
+    train.add_argument("--steps", type=_positive_int, help="env steps in all (default: the preset's budget)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's)")
+    train.add_argument("--out", metavar="DIR", help="training folder (default: runs/PRESET)")
+    train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.set_defaults(func=_cmd_train)
+
+    evaluate = sub.add_parser("evaluate", help="measure a policy's gait", description=trust)
+    evaluate.add_argument("model", metavar="MODEL", help=model_help.replace(", or random / zero", ""))
+    evaluate.add_argument("--episodes", type=_positive_int, default=5)
+    evaluate.add_argument("--seconds", type=_positive_float, help="episode length (default: the training env's)")
+    evaluate.add_argument("--seed", type=int, default=0, help="seed of the first episode (then seed + 1, ...)")
+    evaluate.add_argument("--json", action="store_true", help="print the measures as JSON")
+    evaluate.set_defaults(func=_cmd_evaluate)
+
+    demo = sub.add_parser("demo", help="a GIF of the bundled walker, no training")
+    demo.add_argument("--out", default="demo.gif")
+    demo.add_argument("--seconds", type=_positive_float, default=10.0)
+    demo.add_argument("--seed", type=int, default=0)
+    demo.set_defaults(func=_cmd_demo)
+
     render = sub.add_parser("render", help="roll a policy out and write a GIF",
-                            description="Roll a policy out in exo2d/Exo2D-v0 and write a GIF of it.")
-    render.add_argument("policy", metavar="POLICY", help="'random' or 'zero'")
+                            description="Roll a policy out in exo2d/Exo2D-v0 and write a GIF of it. " + trust)
+    render.add_argument("model", metavar="MODEL", help=model_help)
     render.add_argument("--out", default="walk.gif", help="GIF to write (default: walk.gif)")
     render.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
     render.add_argument("--seed", type=int, default=0, help="seed of the reset and of the random policy (default: 0)")
     render.set_defaults(func=_cmd_render)
 
-    trust = "A model file is a pickle: loading it executes code, so use only model files you trust."
     har = sub.add_parser("har", help="human activity recognition from IMU CSV files",
                          description="Human activity recognition from IMU CSV files (HAR paper, section 2.1).")
     har_sub = har.add_subparsers(dest="har_command", metavar="HAR_COMMAND", required=True)

@@ -13,11 +13,14 @@ import pymunk
 from gymnasium import spaces
 
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
-from .reward import TERM_NAMES, RewardConfig, RewardTerms, reward_terms
+from .reward import TERM_NAMES, RewardConfig, reward_terms
+from .shaping import GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
 from .terrain import FlatTerrain
 
-SWITCH_RULES = ("step", "timer", "touchdown")
-"""When the moving leg changes: every control step, every ``switch_period_s``, or on touchdown."""
+ACTION_MODES = ("torque", "position", "residual")
+"""What an action means: joint torques, joint-angle targets, or target offsets from the gait clock's reference pose."""
+SWITCH_RULES = ("step", "timer", "touchdown", "clock")
+"""When the moving leg changes: every control step, every ``switch_period_s``, on touchdown, or with the gait clock."""
 
 
 @dataclass(frozen=True)
@@ -30,12 +33,20 @@ class EnvConfig:
     """Reward constants; the defaults are the case report's."""
     terrain: FlatTerrain = field(default_factory=FlatTerrain)
     """The ground."""
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    """A gait clock and an imitation term (not in the case report; off by default)."""
     control_hz: float = 30.0
     """Actions per second (a 0.3 s step, as in the authors' code, learned nothing better and ran 7-30x slower)."""
     physics_hz: float = 240.0
     """Physics substeps per second; a whole multiple of ``control_hz``."""
     max_episode_seconds: float = 20.0
     """Simulated time after which the episode is truncated (s)."""
+    action_mode: str = "torque"
+    """"torque": actions are joint torques (the case report); "position": joint-angle targets in each joint's range."""
+    servo_gain: float = 10.0
+    """"position" mode: joint speed commanded per radian of angle error (1/s), up to the actuator's speed limit."""
+    residual_range_rad: float = 0.5
+    """"residual" mode: the target is the reference pose plus action times this (rad)."""
     alternate_legs: bool = True
     """Apply only the moving leg's torques (case report 2.2); False applies all six."""
     switch_rule: str = "step"
@@ -64,9 +75,17 @@ class EnvConfig:
     """A segment spinning faster than this (rad/s) counts as a physics blow-up."""
     first_moving_leg: str = "left"
     """The leg driven by the first action of an episode."""
+    stance_actuated: Tuple[str, ...] = ()
+    """Stance-leg joints ("hip", "knee", "ankle") driven by the action instead of held by springs."""
+    flight_limit_s: Optional[float] = None
+    """End the episode when both feet are off the ground this long (s); None: never (a walk keeps a foot down)."""
+    min_speed_mps: Optional[float] = None
+    """End the episode when the pelvis falls behind a line moving at this speed (m/s); None: never."""
+    min_speed_grace_s: float = 2.0
+    """Head start of that line (s): it leaves x = 0 at this time."""
 
     def __post_init__(self) -> None:
-        for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", FlatTerrain)):
+        for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", FlatTerrain), ("gait", GaitConfig)):
             if not isinstance(getattr(self, name), kind):
                 raise ValueError(f"EnvConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
         positive = ("control_hz", "physics_hz", "max_episode_seconds", "switch_period_s", "min_swing_s",
@@ -88,10 +107,24 @@ class EnvConfig:
             )
         if not isinstance(self.alternate_legs, bool):
             raise ValueError(f"EnvConfig.alternate_legs must be True or False, got {self.alternate_legs!r}")
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"EnvConfig.action_mode must be one of {', '.join(ACTION_MODES)}, got {self.action_mode!r}")
+        if not (isinstance(self.servo_gain, (int, float)) and self.servo_gain > 0):
+            raise ValueError(f"EnvConfig.servo_gain must be a number > 0, got {self.servo_gain!r}")
         if self.switch_rule not in SWITCH_RULES:
             raise ValueError(f"EnvConfig.switch_rule must be one of {', '.join(SWITCH_RULES)}, got {self.switch_rule!r}")
         if self.first_moving_leg not in LEGS:
             raise ValueError(f"EnvConfig.first_moving_leg must be 'left' or 'right', got {self.first_moving_leg!r}")
+        if not (isinstance(self.stance_actuated, (tuple, list)) and set(self.stance_actuated) <= set(JOINTS)):
+            raise ValueError(f"EnvConfig.stance_actuated must name joints among {', '.join(JOINTS)}, got {self.stance_actuated!r}")
+        if self.flight_limit_s is not None and not (isinstance(self.flight_limit_s, (int, float)) and self.flight_limit_s > 0):
+            raise ValueError(f"EnvConfig.flight_limit_s must be None or a number > 0, got {self.flight_limit_s!r}")
+        if self.action_mode == "residual" and not self.gait.enabled:
+            raise ValueError("EnvConfig.action_mode 'residual' needs gait=GaitConfig(clock_hz=...) > 0")
+        if self.switch_rule == "clock" and not self.gait.enabled:
+            raise ValueError("EnvConfig.switch_rule 'clock' needs gait=GaitConfig(clock_hz=...) > 0")
+        if self.min_speed_mps is not None and not (isinstance(self.min_speed_mps, (int, float)) and self.min_speed_mps > 0):
+            raise ValueError(f"EnvConfig.min_speed_mps must be None or a number > 0, got {self.min_speed_mps!r}")
         if self.min_swing_s > self.max_swing_s:
             raise ValueError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed max_swing_s ({self.max_swing_s})")
         for name in ("stance_stiffness", "stance_damping"):
@@ -111,8 +144,8 @@ class EnvConfig:
         return int(math.ceil(self.max_episode_seconds * self.control_hz - 1e-9))
 
 
-def observation_names() -> Tuple[str, ...]:
-    """Names of the observation's entries, in order (see ``Exo2DEnv``)."""
+def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
+    """Names of the observation's entries, in order (see ``Exo2DEnv``); a gait clock adds two."""
     names: List[str] = []
     for leg in ("l", "r"):
         for joint in ("hip", "knee", "foot"):
@@ -121,6 +154,8 @@ def observation_names() -> Tuple[str, ...]:
     names += [f"{name}_angle" for name in ACTION_NAMES]
     names += [f"{name}_velocity" for name in ACTION_NAMES]
     names += ["l_foot_contact", "r_foot_contact", "next_drives_left", "next_drives_right", "time_remaining"]
+    if config is not None and config.gait.enabled:
+        names += ["clock_sin", "clock_cos"]
     return tuple(names)
 
 
@@ -176,13 +211,17 @@ class Exo2DEnv(gym.Env):
     Terminated when the pelvis is below ``fall_height`` or tilted more than
     ``fall_tilt_deg`` (``info["fell"]``), or when the physics blows up
     (``info["physics_blowup"]``; the last finite observation is returned).
-    Truncated after ``max_episode_seconds`` (20 s).
+    With ``flight_limit_s`` set, also terminated when both feet have been off
+    the ground that long (``info["flight"]``). Truncated after
+    ``max_episode_seconds`` (20 s).
 
     ## Info
     ``reward_terms`` (dict of the six terms), ``moving_leg`` (the leg driven in
     the step just taken, "left"/"right"), ``next_moving_leg``, ``distance``
     (pelvis x progress since reset, m), ``fell``, ``physics_blowup``, ``time`` (s),
-    ``foot_contacts`` (left, right).
+    ``foot_contacts`` (left, right), ``foot_slip_speed`` (horizontal speed of each
+    sole at its contact points, m/s), ``ankles`` (world x, y of the left and
+    right ankle, m), ``flight`` and ``too_slow``.
 
     ## Arguments
     ``Exo2DEnv(render_mode=None, config=None, **overrides)``: ``config`` is an
@@ -209,17 +248,23 @@ class Exo2DEnv(gym.Env):
         self.config = config
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
-        self.observation_names = observation_names()
+        self.observation_names = observation_names(config)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
         self.observation_space = self._observation_bounds()
         self._dt = 1.0 / config.physics_hz
         self._control_dt = 1.0 / config.control_hz
         self._max_torques = config.body.max_torques
-        self._leg_mask = np.array([[1, 1, 1, 0, 0, 0], [0, 0, 0, 1, 1, 1]], dtype=np.float64)
+        self._max_speeds = config.body.max_speeds
+        self._ranges = config.body.joint_ranges
+        actuated = [1.0 if joint in config.stance_actuated else 0.0 for joint in JOINTS]
+        self._leg_mask = np.array([[1, 1, 1, *actuated], [*actuated, 1, 1, 1]], dtype=np.float64)
+        held = np.array([0.0 if joint in config.stance_actuated else 1.0 for joint in JOINTS])
+        self._stance_stiffness = tuple(np.array(config.stance_stiffness) * held)
+        self._stance_damping = tuple(np.array(config.stance_damping) * held)
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
         self.biped: Optional[Biped] = None
-        self._last_terms = RewardTerms(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._last_terms: Dict[str, float] = {name: 0.0 for name in TERM_NAMES}
 
     # -- Gymnasium API -----------------------------------------------------------------------
 
@@ -237,17 +282,23 @@ class Exo2DEnv(gym.Env):
         self._time = 0.0
         self._steps = 0
         self._swing_time = 0.0
+        self._airborne_s = 0.0
         self._moving = LEGS.index(c.first_moving_leg)
         self._state = self.biped.state()
         if c.alternate_legs:
             stance = 1 - self._moving
-            self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], c.stance_stiffness, c.stance_damping)
+            self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
         self._positions = self._reward_frame(self._state.joints)
-        self._contacts = self.biped.foot_contacts()
-        self._last_terms = RewardTerms(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._contacts, self._slip = self.biped.foot_contacts()
+        self._last_terms = {name: 0.0 for name in TERM_NAMES}
+        if c.gait.imitation_weight > 0:
+            self._last_terms["imitation"] = 0.0
+        if c.gait.slip_weight > 0:
+            self._last_terms["slip"] = 0.0
         self._last_obs = self._observation()
         info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
-                "physics_blowup": False, "time": 0.0, "foot_contacts": self._contacts.copy()}
+                "physics_blowup": False, "time": 0.0, "foot_contacts": self._contacts.copy(),
+                "foot_slip_speed": self._slip.copy(), "ankles": self._state.joints[:, 2].copy()}
         if self.render_mode == "human":
             self.render()
         return self._last_obs.copy(), info
@@ -258,10 +309,18 @@ class Exo2DEnv(gym.Env):
         a = self._check_action(action)
         c = self.config
         moving = self._moving
-        torques = a * self._max_torques
-        if c.alternate_legs:
-            torques = torques * self._leg_mask[moving]
-        self.biped.set_torques(torques.tolist())
+        mask = self._leg_mask[moving] if c.alternate_legs else 1.0
+        if c.action_mode == "torque":
+            self.biped.set_torques((a * self._max_torques * mask).tolist())
+        else:
+            low, high = self._ranges[:, 0], self._ranges[:, 1]
+            if c.action_mode == "position":
+                target = low + (a + 1.0) * 0.5 * (high - low)
+            else:  # residual: around the reference pose of the coming step
+                phase = (self._time + self._control_dt) * c.gait.clock_hz
+                target = np.clip(reference_pose(phase, c.gait.stance_fraction) + a * c.residual_range_rad, low, high)
+            rates = np.clip(c.servo_gain * (target - self._state.joint_angles), -self._max_speeds, self._max_speeds)
+            self.biped.set_servos(rates.tolist(), (self._max_torques * mask).tolist())
         hip_prev_x = float(self._positions[moving, 0, 0])
         for _ in range(c.substeps):
             self.space.step(self._dt)
@@ -273,26 +332,39 @@ class Exo2DEnv(gym.Env):
         state = self.biped.state()
         speed2 = state.pelvis_velocity[0] ** 2 + state.pelvis_velocity[1] ** 2 if state.finite else math.inf
         if speed2 > c.max_body_speed ** 2 or state.max_angular_speed > c.max_angular_speed:
-            self._last_terms = RewardTerms(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            self._last_terms = {name: 0.0 for name in self._last_terms}
             info = self._info(moving, fell=False, blowup=True)
             return self._last_obs.copy(), 0.0, True, truncated, info
         self._state = state
         self._positions = self._reward_frame(state.joints)
+        self._contacts, self._slip = self.biped.foot_contacts()
         p = self._positions.tolist()
         leg = p[moving]
-        terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward)
-        self._last_terms = terms
-        self._contacts = self.biped.foot_contacts()
+        terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward, self._control_dt)
+        self._last_terms = terms.as_dict()
+        if c.gait.imitation_weight > 0:
+            reference = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction)
+            self._last_terms["imitation"] = r_imitation(state.joint_angles, reference, c.gait)
+        if c.gait.slip_weight > 0:
+            self._last_terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
+        reward = float(sum(self._last_terms.values()))
+        self._airborne_s = 0.0 if self._contacts.any() else self._airborne_s + self._control_dt
         self._update_moving_leg()
         obs = self._observation()
         self._last_obs = obs
         pelvis_height = obs[12]
         tilt = abs(math.degrees(obs[13]))
         fell = bool(pelvis_height < c.fall_height or tilt > c.fall_tilt_deg)
+        flight = c.flight_limit_s is not None and self._airborne_s >= c.flight_limit_s - 1e-9
+        too_slow = c.min_speed_mps is not None and self.distance < c.min_speed_mps * (self._time - c.min_speed_grace_s)
         info = self._info(moving, fell=fell, blowup=False)
+        info["flight"] = bool(flight)
+        info["too_slow"] = bool(too_slow)
+        if flight or too_slow:
+            return obs.copy(), reward, True, truncated, info
         if self.render_mode == "human":
             self.render()
-        return obs.copy(), float(terms.total), fell, truncated, info
+        return obs.copy(), reward, fell, truncated, info
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode is None:
@@ -366,6 +438,8 @@ class Exo2DEnv(gym.Env):
             switch = True
         elif c.switch_rule == "timer":
             switch = self._swing_time >= c.switch_period_s - 1e-9
+        elif c.switch_rule == "clock":
+            switch = swing_leg(self._time * c.gait.clock_hz, c.gait.stance_fraction) != self._moving
         else:
             p = self._positions
             landed = (
@@ -379,7 +453,7 @@ class Exo2DEnv(gym.Env):
                 new_stance = self._moving
                 angles = self._state.joint_angles[3 * new_stance: 3 * new_stance + 3]
                 self.biped.release(stance)
-                self.biped.hold(new_stance, angles, c.stance_stiffness, c.stance_damping)
+                self.biped.hold(new_stance, angles, self._stance_stiffness, self._stance_damping)
             self._moving = stance
             self._swing_time = 0.0
 
@@ -388,7 +462,7 @@ class Exo2DEnv(gym.Env):
         st = self._state
         positions = self._positions
         pelvis_height = 0.5 * (positions[0, 0, 1] + positions[1, 0, 1])
-        obs = np.empty(34, dtype=np.float32)
+        obs = np.empty(len(self.observation_names), dtype=np.float32)
         obs[0:12] = (positions - (st.pelvis_position[0], pelvis_height)).reshape(-1)
         obs[12:17] = (pelvis_height, st.pelvis_angle, st.pelvis_velocity[0], st.pelvis_velocity[1], st.pelvis_angular_velocity)
         obs[17:23] = st.joint_angles
@@ -399,6 +473,9 @@ class Exo2DEnv(gym.Env):
         else:
             obs[31:33] = 1.0
         obs[33] = max(0.0, 1.0 - self._steps / c.max_episode_steps)
+        if c.gait.enabled:
+            angle = 2 * math.pi * self._time * c.gait.clock_hz
+            obs[34:36] = (math.sin(angle), math.cos(angle))
         return np.clip(obs, self._obs_low, self._obs_high, out=obs)
 
     def _observation_bounds(self) -> spaces.Box:
@@ -410,17 +487,18 @@ class Exo2DEnv(gym.Env):
             [5.0, math.pi, c.max_body_speed, c.max_body_speed, c.max_angular_speed],
             np.full(6, 2 * math.pi),
             np.full(6, 2 * c.max_angular_speed),
-            np.ones(5),
+            np.ones(5 + (2 if c.gait.enabled else 0)),
         ]).astype(np.float32)
         low = -high
         low[12] = -reach
-        low[29:] = 0.0
+        low[29:34] = 0.0
+        low[34:] = -1.0
         self._obs_low, self._obs_high = low, high
         return spaces.Box(low, high, dtype=np.float32)
 
     def _info(self, moving: int, fell: bool, blowup: bool) -> Dict[str, Any]:
         return {
-            "reward_terms": self._last_terms.as_dict(),
+            "reward_terms": dict(self._last_terms),
             "moving_leg": LEGS[moving],
             "next_moving_leg": LEGS[self._moving],
             "distance": self.distance,
@@ -428,6 +506,8 @@ class Exo2DEnv(gym.Env):
             "physics_blowup": blowup,
             "time": self._time,
             "foot_contacts": self._contacts.copy(),
+            "foot_slip_speed": self._slip.copy(),
+            "ankles": self._state.joints[:, 2].copy(),
         }
 
 

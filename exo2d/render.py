@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import Iterable, List, Optional, Sequence, Union
+from typing import Iterable, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 from matplotlib import font_manager
@@ -24,7 +24,7 @@ from matplotlib.patches import Polygon
 from PIL import Image, ImageDraw, ImageFont
 
 from .body import Pose
-from .reward import TERM_NAMES, RewardTerms
+from .reward import RewardTerms
 from .terrain import FlatTerrain
 
 HIP_COLOR = "tab:blue"
@@ -97,11 +97,12 @@ class BipedRenderer:
             self._window = (window, window_ax.imshow(np.zeros((self.height, self.width, 3), np.uint8)))
             plt.show(block=False)
 
-    def draw(self, pose: Pose, terrain: FlatTerrain, terms: Optional[RewardTerms] = None, caption: str = "") -> np.ndarray:
+    def draw(self, pose: Pose, terrain: FlatTerrain, terms: Optional[Mapping[str, float]] = None, caption: str = "") -> np.ndarray:
         """Draw one frame and return it as an (height, width, 3) uint8 array.
 
-        ``terms`` fills the reward overlay (left out when None); ``caption`` is
-        the line at the top.
+        ``terms`` (a ``RewardTerms`` or a dict of terms) fills the reward overlay,
+        with their sum as the total (left out when None); ``caption`` is the line
+        at the top.
         """
         centre_x = float(pose.pelvis[:, 0].mean())
         x0, x1 = centre_x - self.view_width / 2, centre_x + self.view_width / 2
@@ -130,18 +131,19 @@ class BipedRenderer:
             self._plt.pause(1.0 / self.fps)
         return frame
 
-    def _overlay(self, draw: ImageDraw.ImageDraw, terms: Optional[RewardTerms], caption: str) -> None:
+    def _overlay(self, draw: ImageDraw.ImageDraw, terms: Optional[Mapping[str, float]], caption: str) -> None:
         margin = round(0.02 * self.width)
         if caption:
             draw.text((self.width / 2, margin), caption, fill=(0, 0, 0), font=self._caption_font, anchor="ma")
         if terms is None:
             return
-        values = terms.as_dict()
+        values = terms.as_dict() if isinstance(terms, RewardTerms) else dict(terms)
+        total = sum(values.values())
         top = round(0.1 * self.height)
-        lines = "\n".join(f"R_{name:<12s}{values[name]:+8.2f}" for name in TERM_NAMES)
+        lines = "\n".join(f"R_{name:<12s}{value:+8.2f}" for name, value in values.items())
         draw.multiline_text((margin, top), lines, fill=(0, 0, 0), font=self._font)
-        colour = POSITIVE_COLOR if terms.total >= 0 else NEGATIVE_COLOR
-        draw.text((self.width - margin, top), f"R = {terms.total:+.2f}", fill=colour, font=self._total_font, anchor="ra")
+        colour = POSITIVE_COLOR if total >= 0 else NEGATIVE_COLOR
+        draw.text((self.width - margin, top), f"R = {total:+.2f}", fill=colour, font=self._total_font, anchor="ra")
 
     def close(self) -> None:
         """Close the window in human mode."""

@@ -74,10 +74,14 @@ class RewardConfig:
     """R_inclination when the two hips' x coincide (theta undefined)."""
     foot_term_uses_hip: bool = False
     """True gives R_foot as printed, with the hip height (see the module's errata)."""
+    forward_signed: bool = False
+    """False (the paper): moving backwards pays 0. True: R_forward is negative for backward motion."""
+    forward_per_second: bool = False
+    """False (the paper): C_fwd per metre in one step. True: C_fwd per m/s (the step's dx / dt)."""
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
-            if name == "foot_term_uses_hip":
+            if name in ("foot_term_uses_hip", "forward_signed", "forward_per_second"):
                 if not isinstance(value, bool):
                     raise ValueError(f"RewardConfig.{name} must be True or False, got {value!r}")
             elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -134,10 +138,19 @@ def r_foot(f_y: float, h_y: float, config: RewardConfig = RewardConfig()) -> flo
     return config.c_foot * max(0.0, 1.0 - error / config.foot_tolerance)
 
 
-def r_forward(h_x_curr: float, h_x_prev: float, config: RewardConfig = RewardConfig()) -> float:
-    """R_forward = C_fwd * (h_x^curr - h_x^prev) if h_x^curr > h_x^prev, else 0."""
+def r_forward(h_x_curr: float, h_x_prev: float, config: RewardConfig = RewardConfig(), dt: float = 1.0) -> float:
+    """R_forward = C_fwd * (h_x^curr - h_x^prev) if h_x^curr > h_x^prev, else 0.
+
+    Variants beyond the paper: ``config.forward_signed`` keeps the sign of the
+    motion (backwards costs), ``config.forward_per_second`` divides by the step's
+    duration ``dt`` (s), so R_forward = C_fwd * hip speed.
+    """
     dx = h_x_curr - h_x_prev
-    return config.c_forward * dx if dx > 0.0 else 0.0
+    if config.forward_per_second:
+        dx /= dt
+    if config.forward_signed or dx > 0.0:
+        return config.c_forward * dx
+    return 0.0
 
 
 def r_posture(hip: Point, knee: Point, foot: Point, config: RewardConfig = RewardConfig()) -> float:
@@ -191,6 +204,7 @@ def reward_terms(
     hip_left: Sequence[float],
     hip_right: Sequence[float],
     config: RewardConfig = RewardConfig(),
+    dt: float = 1.0,
 ) -> RewardTerms:
     """All six terms of eq. (3) for the moving leg's ``hip``, ``knee`` and ``foot``.
 
@@ -199,6 +213,7 @@ def reward_terms(
         hip_prev_x: the same hip's x at the previous step.
         hip_left, hip_right: (x, y) of both hips, for the inclination term.
         config: the constants; the defaults are the paper's.
+        dt: the step's duration (s), used only with ``config.forward_per_second``.
     """
     h = (float(hip[0]), float(hip[1]))
     k = (float(knee[0]), float(knee[1]))
@@ -207,7 +222,7 @@ def reward_terms(
         hip=r_hip(h[1], config),
         knee=r_knee(k[1], config),
         foot=r_foot(f[1], h[1], config),
-        forward=r_forward(h[0], float(hip_prev_x), config),
+        forward=r_forward(h[0], float(hip_prev_x), config, dt),
         posture=r_posture(h, k, f, config),
         inclination=r_inclination(
             (float(hip_left[0]), float(hip_left[1])), (float(hip_right[0]), float(hip_right[1])), config

@@ -9,7 +9,7 @@ from typing import Any, Callable, Dict, List, Optional, Union
 
 import numpy as np
 
-from .env import Exo2DEnv
+from .env import EnvConfig, Exo2DEnv
 from .errors import Exo2DError
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -88,16 +88,28 @@ def run_episode(env: Exo2DEnv, policy: Policy, seed: Optional[int] = None, secon
 
 
 def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds: float = 10.0, seed: int = 0,
-               env_options: Optional[Dict[str, Any]] = None) -> Episode:
-    """Roll ``policy`` out for ``seconds`` (or until a fall), drawing every step, and write a GIF to ``out``."""
+               env_options: Optional[Dict[str, Any]] = None, config: Optional[EnvConfig] = None) -> Episode:
+    """Roll ``policy`` out for ``seconds`` (or until a fall), drawing every step, and write a GIF to ``out``.
+
+    ``policy`` is a callable, a built-in name (``random``, ``zero``), a training
+    folder or a bundled policy name (``walk``, ``case-report``); a trained
+    policy runs in the env it was trained in unless ``config`` is given.
+    """
     from .render import save_gif
 
     if not (np.isfinite(seconds) and seconds > 0):
         raise Exo2DError(f"seconds must be > 0, got {seconds!r}")
-    if isinstance(policy, str):
-        policy = get_policy(policy, seed=seed)
+    if isinstance(policy, (str, Path)):
+        if str(policy) in BUILTIN_POLICIES:
+            policy = get_policy(str(policy), seed=seed)
+        else:
+            from .policies import load_policy  # imports Stable-Baselines3
+
+            trained = load_policy(policy)
+            config = config if config is not None else trained.env_config
+            policy = trained
     options = {"max_episode_seconds": max(seconds, 1.0 / 30.0), **(env_options or {})}
-    env = Exo2DEnv(render_mode="rgb_array", **options)
+    env = Exo2DEnv(render_mode="rgb_array", config=config, **options)
     try:
         episode = run_episode(env, policy, seed=seed, seconds=seconds, render=True)
     finally:

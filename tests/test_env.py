@@ -311,3 +311,53 @@ def test_body_shapes_never_collide_with_each_other():
     env.reset(seed=0)
     groups = {shape.filter.group for shape in env.biped._shapes}
     assert groups == {1}
+
+
+def test_flight_ends_the_episode_when_asked():
+    env = Exo2DEnv(flight_limit_s=0.1)
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    for body in env.biped._bodies:
+        body.velocity = (0.0, 3.0)  # throw the whole body up
+    for step in range(1, 30):
+        *_, terminated, truncated, info = env.step(np.zeros(6))
+        if terminated:
+            break
+    assert info["flight"] and not info["fell"]
+    assert step == 3  # 0.1 s = 3 steps at 30 Hz with both feet off the ground
+
+
+def test_standing_still_ends_the_episode_with_a_minimum_speed():
+    env = Exo2DEnv(min_speed_mps=0.5, min_speed_grace_s=1.0)
+    env.reset(seed=0)
+    for step in range(1, 100):
+        *_, terminated, truncated, info = env.step(np.zeros(6))
+        if terminated:
+            break
+    assert info["too_slow"] and not info["fell"]
+    assert info["time"] <= 1.2  # standing still (drifting back a little) falls behind the line by the time it starts
+
+
+def test_an_actuated_stance_hip_takes_the_action():
+    env = Exo2DEnv(stance_actuated=("hip",))
+    base = random_actions(1, seed=3)
+    hip, knee = base.copy(), base.copy()
+    hip[0, 3] = -hip[0, 3]  # the right leg is the stance leg of step 0
+    knee[0, 4:6] = -knee[0, 4:6]
+    ref = rollout(env, base, seed=1)
+    assert not np.array_equal(ref, rollout(env, hip, seed=1))
+    np.testing.assert_array_equal(ref, rollout(env, knee, seed=1))
+
+
+def test_position_mode_tracks_joint_angle_targets():
+    env = Exo2DEnv(action_mode="position", alternate_legs=False)
+    env.reset(seed=0)
+    ranges = env.config.body.joint_ranges
+    target = np.array([0.3, -0.5, 0.1, -0.1, -0.2, 0.0])  # a step-like pose (rad)
+    action = -1 + 2 * (target - ranges[:, 0]) / (ranges[:, 1] - ranges[:, 0])
+    for _ in range(45):
+        obs, reward, terminated, truncated, info = env.step(action)
+    np.testing.assert_allclose(env.biped.joint_angles(), target, atol=0.05)
+    assert [m.max_force for m in env.biped.motors] == pytest.approx(env.config.body.max_torques)
+    with pytest.raises(ValueError, match="action_mode"):
+        Exo2DEnv(action_mode="velocity")

@@ -1,0 +1,73 @@
+"""The experiments behind the `walk` preset: each env setting trained from scratch, evaluated the same way.
+
+Run: ``python benchmarks/ablations.py [--only NAME,...] [--steps N] [--out runs/ablations]``
+(about 5-7 minutes per variant on one core; two can run side by side on 2 cores). Each variant is
+trained with the walk preset's PPO settings, seed 0, then evaluated over 3 deterministic episodes
+of 20 s (seeds 100-102). The table in docs/reference/training.md was made by this script.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from exo2d import gait
+from exo2d.policies import load_policy
+from exo2d.presets import WALK, Preset
+from exo2d.train import train
+
+FORWARD = {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True}
+NO_KNEE_PENALTY = {**FORWARD, "foot_ahead_of_knee_penalty": 0.0}
+
+VARIANTS = {
+    # name: (steps, env overrides of the case report)
+    "case-report": (600_000, {}),
+    "forward": (600_000, {"reward": FORWARD, "alternate_legs": False, "flight_limit_s": 0.1}),
+    "forward, stance hip, touchdown": (600_000, {"reward": FORWARD, "switch_rule": "touchdown", "flight_limit_s": 0.1,
+                                                 "stance_actuated": ["hip"]}),
+    "forward, no -10": (600_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1}),
+    "forward x2, no -10": (600_000, {"reward": {**NO_KNEE_PENALTY, "c_forward": 16.0}, "alternate_legs": False,
+                                     "flight_limit_s": 0.1}),
+    "+ min speed": (600_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
+                              "min_speed_mps": 0.5}),
+    "+ min speed, imitation (torque)": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
+                                                  "min_speed_mps": 0.5, "switch_rule": "clock",
+                                                  "gait": {"clock_hz": 0.9, "imitation_weight": 10.0}}),
+    "+ min speed, position": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
+                                        "min_speed_mps": 0.5, "action_mode": "position"}),
+    "+ min speed, position, imitation, slip": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False,
+                                                         "flight_limit_s": 0.1, "min_speed_mps": 0.5,
+                                                         "action_mode": "position", "switch_rule": "clock",
+                                                         "gait": {"clock_hz": 0.9, "imitation_weight": 10.0,
+                                                                  "slip_weight": 10.0}}),
+    "walk": (None, None),
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", help="comma-separated variant names (default: all)")
+    parser.add_argument("--steps", type=int, help="override every variant's budget")
+    parser.add_argument("--out", default="runs/ablations")
+    args = parser.parse_args()
+    names = args.only.split(",") if args.only else list(VARIANTS)
+    for name in names:
+        steps, env = VARIANTS[name]
+        preset = WALK if env is None else Preset(name=name, description=name, env=env, ppo=WALK.ppo,
+                                                 total_timesteps=steps, checkpoints=4)
+        folder = Path(args.out) / name.replace(" ", "_").replace(",", "").replace("+", "plus")
+        result = train(preset, folder, steps=args.steps or preset.total_timesteps, seed=0, progress_bar=False)
+        policy = load_policy(folder)
+        scores = gait.evaluate(policy, policy.make_env(), episodes=3, seed=100)
+        print(json.dumps({
+            "variant": name, "steps": result.steps, "wall_s": round(result.wall_s),
+            "distance_m": round(scores["mean_distance_m"], 2), "fall_rate": scores["fall_rate"],
+            "step_frequency_hz": round(scores["step_frequency_hz"], 2),
+            "slip_cm_per_step": round(100 * scores["foot_slip_m_per_step"], 1),
+            "clearance_cm": round(100 * scores["swing_clearance_m"], 1),
+        }))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""Learning benchmark: train `walk` and `quick` from scratch for 3 seeds each, with SB3-default PPO on
+BipedalWalker-v3 as an fps baseline in the same run.
+
+Run: ``python benchmarks/learning.py [--presets walk,quick] [--seeds 0,1,2] [--out runs/bench]``
+(about 10 minutes per walk seed and 4 per quick seed on 2 cores). Prints, per run:
+the steps and wall time at which a deterministic checkpoint rollout first walked the preset's
+walking distance, the final evaluation (distance, fall rate, step frequency, foot slip,
+clearance over 3 episodes of 20 s) and PPO's fps; then medians per preset.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import time
+from pathlib import Path
+
+from exo2d import gait
+from exo2d.policies import load_policy
+from exo2d.presets import get_preset
+from exo2d.train import train
+
+
+def baseline_fps(steps: int = 20_000) -> float:
+    """Steps per second of SB3-default PPO (n_envs 1, 2048 / 64 / 10) on BipedalWalker-v3."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    model = PPO("MlpPolicy", gym.make("BipedalWalker-v3"), device="cpu", seed=0, verbose=0)
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    return model.num_timesteps / (time.perf_counter() - start)
+
+
+def first_walk(folder: Path, threshold: float):
+    """(steps, wall_s) of the first checkpoint whose rollout walked ``threshold`` metres, else (None, None)."""
+    with open(folder / "progress.csv") as handle:
+        walls = {int(r["steps"]): float(r["wall_s"]) for r in csv.DictReader(handle)}
+    for checkpoint in sorted((folder / "checkpoints").glob("steps_*")):
+        steps = int(checkpoint.name.split("_")[1])
+        policy = load_policy(checkpoint)
+        result = gait.evaluate(policy, policy.make_env(), episodes=1, seed=1000)
+        if result["mean_distance_m"] >= threshold and result["fall_rate"] == 0:
+            wall = min((w for s, w in walls.items() if s >= steps), default=None)
+            return steps, wall
+    return None, None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--presets", default="walk,quick")
+    parser.add_argument("--seeds", default="0,1,2")
+    parser.add_argument("--out", default="runs/bench")
+    parser.add_argument("--baseline-steps", type=int, default=20_000)
+    args = parser.parse_args()
+
+    fps_baseline = baseline_fps(args.baseline_steps)
+    print(f"SB3-default PPO on BipedalWalker-v3: {fps_baseline:,.0f} fps")
+    summary = {}
+    for name in args.presets.split(","):
+        preset = get_preset(name)
+        rows = []
+        for seed in [int(s) for s in args.seeds.split(",")]:
+            folder = Path(args.out) / f"{name}-seed{seed}"
+            result = train(preset, folder, seed=seed, progress_bar=False, checkpoints=10)
+            fps = result.steps / result.wall_s
+            steps_to_walk, wall_to_walk = first_walk(folder, preset.walking_distance_m)
+            policy = load_policy(folder)
+            final = gait.evaluate(policy, policy.make_env(), episodes=3, seed=2000)
+            row = {
+                "preset": name, "seed": seed, "steps": result.steps, "wall_s": round(result.wall_s),
+                "steps_to_walk": steps_to_walk, "wall_s_to_walk": wall_to_walk,
+                "distance_m": round(final["mean_distance_m"], 2), "fall_rate": final["fall_rate"],
+                "step_frequency_hz": round(final["step_frequency_hz"], 2),
+                "slip_cm_per_step": round(100 * final["foot_slip_m_per_step"], 1),
+                "clearance_cm": round(100 * final["swing_clearance_m"], 1),
+                "fps": round(fps), "fps_vs_bipedalwalker": round(fps / fps_baseline, 2),
+            }
+            rows.append(row)
+            print(json.dumps(row))
+        summary[name] = {
+            "median_distance_m": statistics.median(r["distance_m"] for r in rows),
+            "median_fall_rate": statistics.median(r["fall_rate"] for r in rows),
+            "median_fps": statistics.median(r["fps"] for r in rows),
+            "walked": sum(r["steps_to_walk"] is not None for r in rows),
+            "runs": len(rows),
+        }
+        print(f"{name}: " + json.dumps(summary[name]))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,133 @@
+"""Trained policies: loading a training folder (or a bundled policy) and running it in the env.
+
+A training folder holds ``policy.zip`` (the SB3 PPO model), ``vecnormalize.pkl``
+(its observation statistics) and ``preset.json`` (the env it was trained in,
+with the observation layout). Model files are pickles: loading one executes
+code, so load only files you trust.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Optional, Tuple, Union
+
+import numpy as np
+
+from .env import EnvConfig, Exo2DEnv, observation_names
+from .errors import Exo2DError
+from .presets import env_config_from_dict
+
+BUNDLED = ("walk", "case-report")
+"""Policies shipped with exo2d, by name."""
+
+MODEL_FILE = "policy.zip"
+NORMALIZE_FILE = "vecnormalize.pkl"
+PRESET_FILE = "preset.json"
+
+
+def bundled_dir(name: str) -> Path:
+    """The folder of the bundled policy ``name`` (a package folder, so ``-`` becomes ``_``)."""
+    return Path(__file__).resolve().parent / "data" / "policies" / name.replace("-", "_")
+
+
+def resolve(model: Union[str, Path]) -> Path:
+    """The training folder for ``model``: a folder, a ``policy.zip`` inside one, or a bundled name."""
+    path = Path(model)
+    if path.is_dir():
+        return path
+    if path.is_file() and path.name.endswith(".zip"):
+        return path.parent
+    if str(model) in BUNDLED:
+        folder = bundled_dir(str(model))
+        if not (folder / MODEL_FILE).is_file():
+            raise Exo2DError(f"the bundled policy {model!r} is missing from this installation ({folder})")
+        return folder
+    raise Exo2DError(f"{model}: no such training folder, policy.zip or bundled policy ({', '.join(BUNDLED)})")
+
+
+@dataclass
+class TrainedPolicy:
+    """A PPO policy with its observation normalisation and the env config it was trained in."""
+
+    model: Any
+    """The SB3 PPO model."""
+    normalizer: Any
+    """The VecNormalize object holding the observation statistics (or None)."""
+    env_config: EnvConfig
+    """The env it was trained in."""
+    info: Dict[str, Any]
+    """The contents of preset.json."""
+    folder: Path
+    """Where it was loaded from."""
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return action
+
+    def make_env(self, render_mode: Optional[str] = None, **overrides: Any) -> Exo2DEnv:
+        """An env like the one the policy was trained in."""
+        return Exo2DEnv(render_mode=render_mode, config=self.env_config, **overrides)
+
+    @property
+    def steps(self) -> int:
+        """Training steps behind the policy."""
+        return int(self.model.num_timesteps)
+
+
+def check_layout(trained: Tuple[str, ...], env: Tuple[str, ...], source: str) -> None:
+    """Refuse a policy whose observation layout is not the env's, naming the first difference."""
+    if tuple(trained) == tuple(env):
+        return
+    for i, (a, b) in enumerate(zip(trained, env)):
+        if a != b:
+            raise Exo2DError(f"{source}: the policy was trained on another observation layout: entry {i} is "
+                             f"{a!r} there and {b!r} in this env ({len(trained)} against {len(env)} entries)")
+    raise Exo2DError(f"{source}: the policy was trained on {len(trained)} observation entries, this env has {len(env)}")
+
+
+def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None) -> TrainedPolicy:
+    """Load a trained policy (a training folder, its ``policy.zip`` or a bundled name).
+
+    With ``env_config``, the policy is checked against that env's observation
+    layout; otherwise it runs in the env it was trained in.
+    """
+    from stable_baselines3 import PPO
+
+    folder = resolve(model)
+    model_path = folder / MODEL_FILE
+    if not model_path.is_file():
+        raise Exo2DError(f"{folder}: no {MODEL_FILE} (train one with 'exo2d train --out {folder}')")
+    try:
+        info = json.loads((folder / PRESET_FILE).read_text())
+        trained_config = env_config_from_dict(info["env"])
+        trained_names = tuple(info["observation_names"])
+    except FileNotFoundError:
+        raise Exo2DError(f"{folder}: no {PRESET_FILE} beside {MODEL_FILE}: not a folder written by 'exo2d train'") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise Exo2DError(f"{folder / PRESET_FILE}: not a valid exo2d training record ({exc})") from None
+    config = env_config if env_config is not None else trained_config
+    env_names = observation_names(config)
+    check_layout(trained_names, env_names, str(folder))
+    try:
+        ppo = PPO.load(model_path, device="cpu")
+    except Exception as exc:  # a zip that is not an SB3 model, or made by an incompatible SB3
+        raise Exo2DError(f"{model_path}: cannot be loaded as a PPO model ({type(exc).__name__}: {exc})") from None
+    if ppo.observation_space.shape != (len(env_names),) or ppo.action_space.shape != (6,):
+        raise Exo2DError(f"{model_path}: the model takes observations of shape {ppo.observation_space.shape} and gives "
+                         f"actions of shape {ppo.action_space.shape}; this env has ({len(env_names)},) and (6,)")
+    normalizer = None
+    normalize_path = folder / NORMALIZE_FILE
+    if normalize_path.is_file():
+        with open(normalize_path, "rb") as handle:
+            normalizer = pickle.load(handle)
+        normalizer.training = False
+        if normalizer.obs_rms.mean.shape != (len(env_names),):
+            raise Exo2DError(f"{normalize_path}: observation statistics of shape {normalizer.obs_rms.mean.shape}, "
+                             f"this env has ({len(env_names)},)")
+    return TrainedPolicy(ppo, normalizer, config, info, folder)

@@ -1,0 +1,180 @@
+"""Training presets as data (like RL Zoo's hyperparameter files): the env, PPO's settings, the budget.
+
+Each preset lists every way its env departs from the case report's, with the
+reason. ``case-report`` departs in nothing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, Tuple
+
+from .body import BodyConfig
+from .env import EnvConfig
+from .errors import Exo2DError
+from .reward import RewardConfig
+from .shaping import GaitConfig
+from .terrain import FlatTerrain
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Stable-Baselines3 PPO settings (one line each, CleanRL style)."""
+
+    gamma: float = 1.0
+    """Discount factor: 1, the case report's (the agent optimises the total reward)."""
+    gae_lambda: float = 0.95
+    """GAE's bias-variance trade-off."""
+    learning_rate: float = 3e-4
+    """Adam step size."""
+    n_envs: int = 8
+    """Envs stepped together: batching makes each policy forward cheaper per step."""
+    n_steps: int = 512
+    """Steps per env per rollout (rollout = n_envs * n_steps)."""
+    batch_size: int = 1024
+    """Minibatch size of the update."""
+    n_epochs: int = 5
+    """Passes over each rollout."""
+    clip_range: float = 0.2
+    """PPO's policy ratio clip."""
+    ent_coef: float = 0.0
+    """Entropy bonus."""
+    max_grad_norm: float = 0.5
+    """Gradient clipping."""
+    net_arch: Tuple[int, ...] = (64, 64)
+    """Hidden layers of the policy and the value network (the HAR paper: 2 x 64)."""
+    log_std_init: float = 0.0
+    """Initial log standard deviation of the Gaussian policy."""
+    normalize_reward: bool = True
+    """VecNormalize the reward (without it nothing survived with gamma = 1)."""
+    subprocess: bool = False
+    """Step each env in its own process (SubprocVecEnv): pays only with more cores than 2."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.gamma <= 1.0:
+            raise Exo2DError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        for name in ("n_envs", "n_steps", "batch_size", "n_epochs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise Exo2DError(f"{name} must be a whole number >= 1, got {value!r}")
+        if (self.n_envs * self.n_steps) % self.batch_size and self.batch_size > self.n_envs * self.n_steps:
+            raise Exo2DError(f"batch_size ({self.batch_size}) must not exceed n_envs * n_steps ({self.n_envs * self.n_steps})")
+        if not (self.learning_rate > 0 and math.isfinite(self.learning_rate)):
+            raise Exo2DError(f"learning_rate must be > 0, got {self.learning_rate!r}")
+
+
+@dataclass(frozen=True)
+class Change:
+    """One departure from the case report's setting."""
+
+    what: str
+    """What is changed."""
+    why: str
+    """Why, and what happens without it."""
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named training setup."""
+
+    name: str
+    description: str
+    env: Dict[str, Any] = field(default_factory=dict)
+    """``EnvConfig`` overrides; ``reward`` and ``body`` may be dicts of their config's fields."""
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    total_timesteps: int = 200_000
+    """Default training budget (env steps, all envs together)."""
+    checkpoints: int = 5
+    """Checkpoints (each with a GIF) over the budget."""
+    walking_distance_m: float = 10.0
+    """Distance in one evaluation episode that counts as walking (benchmarks/learning.py)."""
+    changes: Tuple[Change, ...] = ()
+    """Every way ``env`` departs from the case report, with its reason."""
+
+    def env_config(self, **overrides: Any) -> EnvConfig:
+        """The ``EnvConfig`` of this preset (with ``overrides`` on top)."""
+        return env_config_from_dict({**self.env, **overrides})
+
+
+def env_config_from_dict(values: Dict[str, Any]) -> EnvConfig:
+    """An ``EnvConfig`` from plain values (as saved in JSON): nested dicts become their configs."""
+    values = dict(values)
+    nested = {"body": BodyConfig, "reward": RewardConfig, "terrain": FlatTerrain, "gait": GaitConfig}
+    for name, kind in nested.items():
+        if isinstance(values.get(name), dict):
+            sub = {k: tuple(v) if isinstance(v, list) else v for k, v in values[name].items()}
+            values[name] = kind(**sub)
+    for name, value in list(values.items()):
+        if isinstance(value, list):
+            values[name] = tuple(value)
+    known = {f.name for f in dataclasses.fields(EnvConfig)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise Exo2DError(f"unknown env option(s) {', '.join(unknown)}")
+    return EnvConfig(**values)
+
+
+def env_config_to_dict(config: EnvConfig) -> Dict[str, Any]:
+    """Plain values of an ``EnvConfig`` (JSON-ready)."""
+    return dataclasses.asdict(config)
+
+
+CASE_REPORT = Preset(
+    name="case-report",
+    description="The case report exactly: its reward, legs alternating every step, gamma = 1.",
+    env={},
+    ppo=PPOConfig(),
+    total_timesteps=200_000,
+    changes=(),
+)
+
+WALK_CHANGES: Tuple[Change, ...] = (
+    Change("R_forward pays C_fwd = 8 per m/s of the moving hip, and backward motion costs",
+           "the paper's 20 per metre per step is 0.33 a step at 0.5 m/s against 6.5 for standing, and moving "
+           "backwards is free: PPO learns to stand, then drifts backwards"),
+    Change("the moving leg changes when its foot lands ahead of the other (touchdown), at the latest after 0.8 s",
+           "swapping every 1/30 s step gave a skating shuffle with 19 foot taps a second"),
+    Change("the episode ends when both feet are off the ground for 0.1 s",
+           "with a strong forward term the cheapest gait was leaping; a walk keeps a foot on the ground "
+           "(the case report: 'at each step, one foot should remain in contact with the ground')"),
+    Change("the stance hip is driven by the action (stance knee and ankle stay on their springs)",
+           "with the stance hip spring-held the pelvis pitches with the stance leg as it rotates over the foot "
+           "and the walker falls forward; the stance hip is what keeps the trunk upright in human walking"),
+)
+
+WALK = Preset(
+    name="walk",
+    description="The smallest set of changes to the case report's setting that PPO learns a walk with.",
+    env={
+        "reward": {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True},
+        "switch_rule": "touchdown",
+        "flight_limit_s": 0.1,
+        "stance_actuated": ("hip",),
+    },
+    ppo=PPOConfig(),
+    total_timesteps=800_000,
+    changes=WALK_CHANGES,
+)
+
+QUICK = Preset(
+    name="quick",
+    description="walk, sized for a lesson on a laptop.",
+    env=WALK.env,
+    ppo=PPOConfig(),
+    total_timesteps=300_000,
+    checkpoints=4,
+    changes=WALK_CHANGES,
+)
+
+PRESETS: Dict[str, Preset] = {p.name: p for p in (CASE_REPORT, WALK, QUICK)}
+"""Every preset by name."""
+
+
+def get_preset(name: str) -> Preset:
+    """The preset called ``name``."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise Exo2DError(f"unknown preset {name!r}: expected one of {', '.join(PRESETS)}") from None

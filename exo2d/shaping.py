@@ -1,0 +1,94 @@
+"""Gait terms beyond the case report: a clock and a reference gait to imitate (DeepMimic-style).
+
+Pure functions, like ``exo2d.reward``. None of this is in the case report; the
+``walk`` preset adds it, and says why, because with the case report's reward
+alone PPO finds standing (or a frozen split) and stays there.
+
+The reference is a hand-made sagittal walking pattern at phase p in [0, 1) of
+a stride (p = 0: heel strike of that leg), with textbook shapes: the hip flexed
+about 25 degrees at heel strike and extended about 10 degrees at toe-off, the
+knee flexed about 15 degrees in early stance and 60 degrees in mid-swing, the
+ankle pushing off (plantarflexion) at the end of stance. The other leg runs half
+a stride behind.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence, Tuple
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    """A gait clock and an imitation term; all off by default (the case report has neither)."""
+
+    clock_hz: float = 0.0
+    """Strides per second of the reference gait (two steps per stride); 0: no clock in the env."""
+    imitation_weight: float = 0.0
+    """Weight of R_imitation = w * exp(-k * sum of squared joint-angle errors) per step."""
+    imitation_sharpness: float = 2.0
+    """k of R_imitation (1/rad^2): how fast the term falls as the pose leaves the reference."""
+    stance_fraction: float = 0.6
+    """Fraction of a stride a foot spends on the ground in the reference."""
+    slip_weight: float = 0.0
+    """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
+
+    def __post_init__(self) -> None:
+        for name in ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"GaitConfig.{name} must be a finite number >= 0, got {value!r}")
+        if not 0.3 <= self.stance_fraction <= 0.8:
+            raise ValueError(f"GaitConfig.stance_fraction must be in [0.3, 0.8], got {self.stance_fraction!r}")
+        if self.imitation_weight > 0 and self.clock_hz <= 0:
+            raise ValueError("GaitConfig.imitation_weight needs clock_hz > 0 (the reference moves with the clock)")
+
+    @property
+    def enabled(self) -> bool:
+        return self.clock_hz > 0
+
+
+def _bump(p: float, centre: float, width: float) -> float:
+    """A smooth bump of height 1 at ``centre`` (cyclic in p), about ``width`` wide."""
+    d = (p - centre + 0.5) % 1.0 - 0.5
+    return math.exp(-0.5 * (d / width) ** 2)
+
+
+def reference_leg(p: float, stance_fraction: float = 0.6) -> Tuple[float, float, float]:
+    """(hip, knee, ankle) joint angles (rad) of one leg at stride phase ``p`` (0 = heel strike)."""
+    p = p % 1.0
+    hip = math.radians(7.5 + 17.5 * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p))))
+    swing_mid = stance_fraction + (1 - stance_fraction) * 0.35
+    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + 60.0 * _bump(p, swing_mid, 0.09) + 3.0)
+    ankle = math.radians(-15.0 * _bump(p, stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12))
+    return hip, knee, ankle
+
+
+def reference_pose(phase: float, stance_fraction: float = 0.6) -> np.ndarray:
+    """The six reference joint angles (action order) at the left leg's stride phase; the right is half a stride on."""
+    return np.array(reference_leg(phase, stance_fraction) + reference_leg(phase + 0.5, stance_fraction))
+
+
+def r_imitation(angles: Sequence[float], reference: Sequence[float], config: GaitConfig) -> float:
+    """R_imitation = w * exp(-k * sum_j (q_j - q*_j)^2): close to the reference pose pays up to w."""
+    error = float(np.sum((np.asarray(angles) - np.asarray(reference)) ** 2))
+    return config.imitation_weight * math.exp(-config.imitation_sharpness * error)
+
+
+def r_slip(slip_speeds: Sequence[float], contacts: Sequence[float], config: GaitConfig) -> float:
+    """R_slip = -w * sum over feet on the ground of their slip speed (m/s): a planted foot should not slide."""
+    return -config.slip_weight * float(sum(abs(v) for v, c in zip(slip_speeds, contacts) if c > 0))
+
+
+def swing_leg(phase: float, stance_fraction: float = 0.6) -> int:
+    """0 when the reference has the left leg in swing, else 1 (the leg whose stance ended last)."""
+    left_in_swing = (phase % 1.0) >= stance_fraction
+    right_in_swing = ((phase + 0.5) % 1.0) >= stance_fraction
+    if left_in_swing and not right_in_swing:
+        return 0
+    if right_in_swing and not left_in_swing:
+        return 1
+    return 0 if (phase % 1.0) >= 0.5 else 1  # double support: the leg about to swing

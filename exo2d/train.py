@@ -1,0 +1,310 @@
+"""PPO training (Stable-Baselines3) with gamma = 1, checkpoints, GIFs and resuming.
+
+``train(preset, out)`` writes into the folder ``out``:
+
+* ``policy.zip`` and ``vecnormalize.pkl``: the PPO model and its observation and
+  reward statistics, with ``preset.json`` (the env config, the PPO settings and
+  the observation layout);
+* ``progress.csv``: one row per rollout (steps, wall time, episode return,
+  distance, fall rate, episode length) and ``learning_curve.png``;
+* ``checkpoints/``: the model every ``total / checkpoints`` steps, each with a GIF
+  of a deterministic rollout, and ``training.gif``, a montage of those rollouts
+  captioned with the steps and the distance walked.
+
+Every file is written to a temporary name and moved into place, so a
+checkpoint is never half-written. Ctrl-C saves the model and stops;
+``resume=True`` continues from ``policy.zip`` up to the new total.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import pickle
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Union
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
+
+from .env import EnvConfig, Exo2DEnv, observation_names
+from .errors import Exo2DError
+from .presets import Preset, PPOConfig, env_config_from_dict, env_config_to_dict, get_preset
+from .policies import MODEL_FILE, NORMALIZE_FILE, PRESET_FILE, TrainedPolicy
+from .render import BipedRenderer, save_gif
+
+PROGRESS_FIELDS = ("steps", "wall_s", "episodes", "mean_return", "mean_distance_m", "fall_rate", "mean_episode_s", "fps")
+"""Columns of progress.csv."""
+
+
+def _atomic(path: Path):
+    """A temporary path beside ``path``; call ``os.replace(tmp, path)`` when it is complete."""
+    return path.with_name(f".{path.name}.tmp")
+
+
+def _save_model(model: Any, normalizer: Any, folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f".{MODEL_FILE}.tmp.zip"  # SB3 appends .zip to names without it
+    model.save(tmp)
+    os.replace(tmp, folder / MODEL_FILE)
+    tmp_norm = _atomic(folder / NORMALIZE_FILE)
+    normalizer.save(tmp_norm)
+    os.replace(tmp_norm, folder / NORMALIZE_FILE)
+
+
+def _write_json(path: Path, data: Dict[str, Any]) -> None:
+    tmp = _atomic(path)
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def _make_env(config: Dict[str, Any]) -> Exo2DEnv:
+    return Exo2DEnv(config=env_config_from_dict(config))
+
+
+def make_vec_env(config: EnvConfig, ppo: PPOConfig, seed: int):
+    """``ppo.n_envs`` envs in a VecMonitor (episode return, length, distance, fall)."""
+    from functools import partial
+
+    factory = partial(_make_env, env_config_to_dict(config))
+    envs = [factory] * ppo.n_envs
+    vec = SubprocVecEnv(envs) if ppo.subprocess else DummyVecEnv(envs)
+    vec.seed(seed)
+    return VecMonitor(vec, info_keywords=("distance", "fell"))
+
+
+@dataclass
+class TrainResult:
+    """What a training run produced."""
+
+    folder: Path
+    steps: int
+    wall_s: float
+    interrupted: bool
+    checkpoints: List[Dict[str, Any]]
+
+
+def _rollout_frames(policy: TrainedPolicy, seconds: float, seed: int, caption: str) -> tuple:
+    env = policy.make_env(max_episode_seconds=seconds)
+    renderer = BipedRenderer()
+    obs, _ = env.reset(seed=seed)
+    frames = [renderer.draw(env.biped.pose(), env.config.terrain, caption=caption.format(distance=0.0))]
+    info = {"distance": 0.0}
+    for _ in range(env.config.max_episode_steps):
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        frames.append(renderer.draw(env.biped.pose(), env.config.terrain, terms=env._last_terms,
+                                    caption=caption.format(distance=info["distance"])))
+        if terminated or truncated:
+            break
+    return frames, float(info["distance"])
+
+
+def learning_curve(progress_csv: Path, out: Path, title: str = "") -> Path:
+    """Plot return and distance against steps from ``progress.csv``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    with open(progress_csv) as handle:
+        rows = [r for r in csv.DictReader(handle) if r["mean_return"] not in ("", "nan")]
+    fig = Figure(figsize=(7, 4.2), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    steps = [int(r["steps"]) for r in rows]
+    ax.plot(steps, [float(r["mean_return"]) for r in rows], color="tab:blue", label="episode return")
+    ax.set_xlabel("training steps")
+    ax.set_ylabel("episode return", color="tab:blue")
+    ax2 = ax.twinx()
+    ax2.plot(steps, [float(r["mean_distance_m"]) for r in rows], color="tab:green", label="distance (m)")
+    ax2.set_ylabel("distance per episode (m)", color="tab:green")
+    ax.set_title(title or "learning curve")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    tmp = _atomic(out).with_suffix(".png")
+    fig.savefig(tmp)
+    os.replace(tmp, out)
+    return out
+
+
+class TrainingCallback(BaseCallback):
+    """Logs progress.csv each rollout and writes a checkpoint (model + GIF) every ``every`` steps."""
+
+    def __init__(self, folder: Path, every: int, preset_info: Dict[str, Any], seed: int, gif_seconds: float,
+                 wall_before: float) -> None:
+        super().__init__()
+        self.folder, self.every, self.preset_info = folder, every, preset_info
+        self.seed, self.gif_seconds, self.wall_before = seed, gif_seconds, wall_before
+        self.checkpoints: List[Dict[str, Any]] = []
+
+    def _on_training_start(self) -> None:
+        self.started = self.last_time = time.perf_counter()
+        self.last_steps = self.num_timesteps
+        self.last_checkpoint = (self.num_timesteps // self.every) * self.every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps - self.last_checkpoint >= self.every:
+            self.last_checkpoint = (self.num_timesteps // self.every) * self.every
+            self.checkpoint()
+        return True
+
+    def _on_rollout_end(self) -> None:
+        episodes = list(self.model.ep_info_buffer)  # the last 100 episodes (VecMonitor)
+        now = time.perf_counter()
+        fps = (self.num_timesteps - self.last_steps) / max(now - self.last_time, 1e-9)
+        self.last_time, self.last_steps = now, self.num_timesteps
+
+        def mean(key: str) -> float:
+            return float(np.mean([e[key] for e in episodes])) if episodes else float("nan")
+
+        row = {
+            "steps": self.num_timesteps,
+            "wall_s": f"{self.wall_before + now - self.started:.1f}",
+            "episodes": len(episodes),
+            "mean_return": f"{mean('r'):.3f}",
+            "mean_distance_m": f"{mean('distance'):.3f}",
+            "fall_rate": f"{mean('fell'):.3f}",
+            "mean_episode_s": f"{mean('l') / self.preset_info['control_hz']:.3f}",
+            "fps": f"{fps:.0f}",
+        }
+        path = self.folder / "progress.csv"
+        new = not path.exists()
+        with open(path, "a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS)
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
+
+    def checkpoint(self) -> Dict[str, Any]:
+        """Save the model now into ``checkpoints/steps_N/`` with a GIF of a deterministic rollout."""
+        steps = self.num_timesteps
+        folder = self.folder / "checkpoints" / f"steps_{steps:09d}"
+        normalizer = self.model.get_env()
+        _save_model(self.model, normalizer, folder)
+        _write_json(folder / PRESET_FILE, self.preset_info)
+        policy = TrainedPolicy(self.model, _frozen(normalizer), env_config_from_dict(self.preset_info["env"]),
+                               self.preset_info, folder)
+        frames, distance = _rollout_frames(policy, self.gif_seconds, self.seed,
+                                           caption=f"{steps:,} steps   distance {{distance:5.2f}} m")
+        save_gif(frames, folder / "rollout.gif", fps=self.preset_info["control_hz"])
+        record = {"steps": steps, "distance_m": distance, "gif": str(folder / "rollout.gif"), "frames": frames}
+        self.checkpoints.append(record)
+        return record
+
+
+def _frozen(normalizer: VecNormalize) -> VecNormalize:
+    """A copy of VecNormalize's statistics, without its envs, that evaluation does not update."""
+    copy = pickle.loads(pickle.dumps(normalizer))  # VecNormalize pickles without its venv
+    copy.training = False
+    return copy
+
+
+def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optional[int] = None, seed: int = 0,
+          n_envs: Optional[int] = None, resume: bool = False, progress_bar: bool = True,
+          gif_seconds: float = 6.0, checkpoints: Optional[int] = None) -> TrainResult:
+    """Train ``preset`` for ``steps`` env steps (the preset's budget by default) into folder ``out``."""
+    preset = get_preset(preset) if isinstance(preset, str) else preset
+    folder = Path(out)
+    total = int(steps if steps is not None else preset.total_timesteps)
+    if total < 1:
+        raise Exo2DError(f"steps must be >= 1, got {total}")
+    ppo_config = preset.ppo if n_envs is None else replace(preset.ppo, n_envs=n_envs)
+    env_config = preset.env_config()
+    torch.set_num_threads(1)  # small networks: one thread is fastest and reproducible
+    if resume:
+        if not (folder / MODEL_FILE).is_file():
+            raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE})")
+        info = json.loads((folder / PRESET_FILE).read_text())
+        if info["preset"] != preset.name:
+            raise Exo2DError(f"{folder} was trained with preset {info['preset']!r}, not {preset.name!r}")
+        env_config = env_config_from_dict(info["env"])
+        ppo_config = PPOConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in info["ppo"].items()})
+        seed = info["seed"]
+    elif (folder / MODEL_FILE).exists():
+        raise Exo2DError(f"{folder} already holds a trained policy: use --resume to continue it, or another --out")
+    folder.mkdir(parents=True, exist_ok=True)
+    preset_info = {
+        "preset": preset.name,
+        "description": preset.description,
+        "changes": [asdict(c) for c in preset.changes],
+        "env": env_config_to_dict(env_config),
+        "ppo": asdict(ppo_config),
+        "seed": seed,
+        "total_timesteps": total,
+        "control_hz": env_config.control_hz,
+        "observation_names": list(observation_names(env_config)),
+    }
+    vec = make_vec_env(env_config, ppo_config, seed)
+    try:
+        if resume:
+            vec = VecNormalize.load(str(folder / NORMALIZE_FILE), vec)
+            vec.training = True
+            model = PPO.load(folder / MODEL_FILE, env=vec, device="cpu")
+            done_before = model.num_timesteps
+            if done_before >= total:
+                raise Exo2DError(f"{folder} has already trained {done_before:,} steps; ask for more with --steps")
+            start_wall = _last_wall(folder)
+        else:
+            vec = VecNormalize(vec, norm_obs=True, norm_reward=ppo_config.normalize_reward, gamma=ppo_config.gamma)
+            model = PPO(
+                "MlpPolicy", vec, gamma=ppo_config.gamma, gae_lambda=ppo_config.gae_lambda,
+                learning_rate=ppo_config.learning_rate, n_steps=ppo_config.n_steps, batch_size=ppo_config.batch_size,
+                n_epochs=ppo_config.n_epochs, clip_range=ppo_config.clip_range, ent_coef=ppo_config.ent_coef,
+                max_grad_norm=ppo_config.max_grad_norm, seed=seed, device="cpu", verbose=0,
+                policy_kwargs={"net_arch": list(ppo_config.net_arch), "log_std_init": ppo_config.log_std_init},
+            )
+            done_before = 0
+            start_wall = 0.0
+        _write_json(folder / PRESET_FILE, preset_info)
+        n_checkpoints = checkpoints if checkpoints is not None else preset.checkpoints
+        every = max(1, total // max(1, n_checkpoints))
+        callback = TrainingCallback(folder, every, preset_info, seed, gif_seconds, wall_before=start_wall)
+        interrupted = False
+        started = time.perf_counter()
+        try:
+            model.learn(total_timesteps=total - done_before, callback=callback, progress_bar=progress_bar,
+                        reset_num_timesteps=not resume)
+        except KeyboardInterrupt:
+            interrupted = True
+        wall = time.perf_counter() - started
+        _save_model(model, vec, folder)
+        if not interrupted and (not callback.checkpoints or callback.checkpoints[-1]["steps"] != model.num_timesteps):
+            callback.checkpoint()
+        _write_outputs(folder, callback.checkpoints, preset)
+        return TrainResult(folder, int(model.num_timesteps), wall, interrupted,
+                           [{k: v for k, v in c.items() if k != "frames"} for c in callback.checkpoints])
+    finally:
+        vec.close()
+
+
+def _last_wall(folder: Path) -> float:
+    try:
+        with open(folder / "progress.csv") as handle:
+            rows = list(csv.DictReader(handle))
+        return float(rows[-1]["wall_s"]) if rows else 0.0
+    except (FileNotFoundError, KeyError, ValueError):
+        return 0.0
+
+
+def _write_outputs(folder: Path, checkpoints: List[Dict[str, Any]], preset: Preset) -> None:
+    if (folder / "progress.csv").exists():
+        learning_curve(folder / "progress.csv", folder / "learning_curve.png", title=f"exo2d train --preset {preset.name}")
+    frames = [frame for c in checkpoints for frame in c["frames"]]
+    if not frames:  # resumed runs: rebuild the montage from the checkpoints' GIFs on disk
+        frames = _frames_from_gifs(sorted((folder / "checkpoints").glob("steps_*/rollout.gif")))
+    if frames:
+        save_gif(frames, folder / "training.gif", fps=30)
+
+
+def _frames_from_gifs(paths: List[Path]) -> List[np.ndarray]:
+    from PIL import Image, ImageSequence
+
+    frames = []
+    for path in paths:
+        with Image.open(path) as gif:
+            frames += [np.asarray(frame.convert("RGB")) for frame in ImageSequence.Iterator(gif)]
+    return frames

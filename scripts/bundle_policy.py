@@ -1,0 +1,49 @@
+"""Copy a trained policy into the package as a bundled policy, with how it was made and how it does.
+
+Run from the repository root after training, e.g.::
+
+    exo2d train --preset walk --seed 0 --out runs/walk
+    python scripts/bundle_policy.py runs/walk walk
+
+The bundle holds policy.zip, vecnormalize.pkl and preset.json (the env and PPO settings), and
+evaluation.json: what ``exo2d evaluate`` measured on it (5 episodes, seed 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from exo2d import gait
+from exo2d.policies import BUNDLED, MODEL_FILE, NORMALIZE_FILE, PRESET_FILE, bundled_dir, load_policy
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path, help="training folder")
+    parser.add_argument("name", choices=BUNDLED)
+    args = parser.parse_args()
+
+    policy = load_policy(args.run)
+    result = gait.evaluate(policy, policy.make_env(), episodes=5, seed=0)
+    target = bundled_dir(args.name)
+    target.mkdir(parents=True, exist_ok=True)
+    for name in (MODEL_FILE, NORMALIZE_FILE, PRESET_FILE):
+        shutil.copyfile(args.run / name, target / name)
+    info = json.loads((target / PRESET_FILE).read_text())
+    record = {
+        "command": f"exo2d train --preset {info['preset']} --seed {info['seed']} --steps {policy.steps}",
+        "steps": policy.steps,
+        "evaluate": f"exo2d evaluate {args.name} --episodes 5 --seed 0 --json",
+        "result": result,
+    }
+    (target / "evaluation.json").write_text(json.dumps(record, indent=2))
+    size = sum(p.stat().st_size for p in target.iterdir())
+    print(f"bundled {args.run} as {args.name!r} ({size / 1e3:.0f} kB): {json.dumps(result)}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

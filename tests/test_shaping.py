@@ -1,0 +1,71 @@
+"""The gait clock and the imitation term (beyond the case report), by hand and in the env."""
+
+import math
+
+import numpy as np
+import pytest
+
+from exo2d.env import Exo2DEnv, observation_names
+from exo2d.shaping import GaitConfig, r_imitation, reference_leg, reference_pose, swing_leg
+
+
+def test_reference_gait_has_the_textbook_shape():
+    hip = [math.degrees(reference_leg(p)[0]) for p in np.linspace(0, 1, 101)]
+    knee = [math.degrees(reference_leg(p)[1]) for p in np.linspace(0, 1, 101)]
+    assert max(hip) == pytest.approx(25.0, abs=1.0) and min(hip) == pytest.approx(-10.0, abs=1.0)
+    assert min(knee) < -55.0 and max(knee) <= 0.0  # knee flexes ~60 degrees in swing, never hyperextends
+    assert np.argmin(knee) > 60  # peak flexion in swing (after 60 % of the stride)
+    left, right = reference_pose(0.3)[:3], reference_pose(0.8)[:3]
+    np.testing.assert_allclose(reference_pose(0.3)[3:], right)  # the right leg is half a stride on
+    np.testing.assert_allclose(reference_pose(0.3)[:3], left)
+
+
+def test_imitation_term_by_hand():
+    config = GaitConfig(clock_hz=1.0, imitation_weight=4.0, imitation_sharpness=2.0)
+    reference = np.zeros(6)
+    assert r_imitation(np.zeros(6), reference, config) == pytest.approx(4.0)
+    angles = np.array([0.1, 0, 0, 0, -0.2, 0])
+    assert r_imitation(angles, reference, config) == pytest.approx(4.0 * math.exp(-2.0 * (0.01 + 0.04)))
+
+
+def test_swing_leg_alternates_twice_a_stride():
+    legs = [swing_leg(p) for p in np.linspace(0, 1, 100, endpoint=False)]
+    changes = sum(a != b for a, b in zip(legs, legs[1:] + legs[:1]))
+    assert changes == 2 and legs.count(0) == 50
+
+
+def test_clock_in_the_observation_and_imitation_in_the_reward():
+    config = dict(gait=GaitConfig(clock_hz=0.9, imitation_weight=5.0), switch_rule="clock", alternate_legs=False)
+    env = Exo2DEnv(**config)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_names[-2:] == ("clock_sin", "clock_cos") == observation_names(env.config)[-2:]
+    assert obs.shape == (36,) and obs[-2:] == pytest.approx([0.0, 1.0])
+    obs, reward, *_, info = env.step(np.zeros(6))
+    angle = 2 * math.pi * 0.9 / 30
+    assert obs[-2:] == pytest.approx([math.sin(angle), math.cos(angle)], abs=1e-6)
+    assert "imitation" in info["reward_terms"] and sum(info["reward_terms"].values()) == pytest.approx(reward)
+    assert 0 < info["reward_terms"]["imitation"] <= 5.0
+
+
+def test_invalid_gait_settings_are_refused():
+    with pytest.raises(ValueError, match="needs clock_hz"):
+        GaitConfig(imitation_weight=1.0)
+    with pytest.raises(ValueError, match="clock"):
+        Exo2DEnv(switch_rule="clock")
+
+
+def test_slip_term_by_hand_and_in_the_env():
+    from exo2d.shaping import r_slip
+
+    config = GaitConfig(slip_weight=2.0)
+    assert r_slip([0.3, 0.6], [1.0, 0.0], config) == pytest.approx(-2.0 * 0.3)
+    assert r_slip([0.3, 0.6], [0.0, 0.0], config) == 0.0
+    env = Exo2DEnv(gait=config)
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    *_, info = env.step(np.zeros(6))
+    still = info["reward_terms"]["slip"]
+    for body in env.biped._bodies:
+        body.velocity = (1.0, 0.0)  # slide the whole body, feet on the ground
+    *_, info = env.step(np.zeros(6))
+    assert info["reward_terms"]["slip"] < still - 0.1

@@ -1,0 +1,169 @@
+"""Training with real Stable-Baselines3 PPO on tiny budgets: artifacts, resume, layouts, evaluate, Ctrl-C."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from exo2d.errors import Exo2DError
+from exo2d.gait import gait_stats
+from exo2d.policies import load_policy
+from exo2d.presets import PPOConfig, Preset, get_preset
+from exo2d.rollout import run_episode
+from exo2d.train import train
+
+TINY = PPOConfig(n_envs=2, n_steps=256, batch_size=256, n_epochs=2)
+
+
+def tiny(name="case-report", **env):
+    base = get_preset(name)
+    return Preset(name=base.name, description=base.description, env={**base.env, **env}, ppo=TINY,
+                  total_timesteps=2048, checkpoints=2, changes=base.changes)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("run") / "case"
+    result = train(tiny(), folder, steps=2048, seed=0, progress_bar=False, gif_seconds=1.0)
+    return folder, result
+
+
+def test_training_writes_every_artifact(trained):
+    folder, result = trained
+    assert result.steps == 2048 and not result.interrupted
+    for name in ("policy.zip", "vecnormalize.pkl", "preset.json", "progress.csv", "learning_curve.png", "training.gif"):
+        assert (folder / name).is_file() and (folder / name).stat().st_size > 0, name
+    checkpoints = sorted((folder / "checkpoints").glob("steps_*"))
+    assert [p.name for p in checkpoints] == ["steps_000001024", "steps_000002048"]
+    for checkpoint in checkpoints:
+        assert {"policy.zip", "vecnormalize.pkl", "preset.json", "rollout.gif"} <= {p.name for p in checkpoint.iterdir()}
+    with Image.open(folder / "training.gif") as gif:
+        assert gif.n_frames == 2 * 31  # two checkpoints, 1 s rollouts at 30 Hz (if none fell)
+    rows = (folder / "progress.csv").read_text().splitlines()
+    assert rows[0].startswith("steps,wall_s") and [int(r.split(",")[0]) for r in rows[1:]] == [512, 1024, 1536, 2048]
+    info = json.loads((folder / "preset.json").read_text())
+    assert info["preset"] == "case-report" and info["ppo"]["gamma"] == 1.0 and len(info["observation_names"]) == 34
+    assert not list(folder.rglob(".*.tmp*"))  # no temporary file left behind
+
+
+def test_same_seed_same_policy(tmp_path, trained):
+    folder, _ = trained
+    again = tmp_path / "again"
+    train(tiny(), again, steps=2048, seed=0, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    a, b = load_policy(folder), load_policy(again)
+    for pa, pb in zip(a.model.policy.parameters(), b.model.policy.parameters()):
+        assert np.array_equal(pa.detach().numpy(), pb.detach().numpy())
+
+
+def test_resume_continues_the_step_count(tmp_path):
+    folder = tmp_path / "run"
+    train(tiny(), folder, steps=1024, seed=1, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    with pytest.raises(Exo2DError, match="already holds a trained policy"):
+        train(tiny(), folder, steps=2048, seed=1, progress_bar=False)
+    result = train(tiny(), folder, steps=2048, resume=True, progress_bar=False, gif_seconds=0.5, checkpoints=2)
+    assert result.steps == 2048 and load_policy(folder).steps == 2048
+    steps = [int(r.split(",")[0]) for r in (folder / "progress.csv").read_text().splitlines()[1:]]
+    assert steps == [512, 1024, 1536, 2048]
+    with pytest.raises(Exo2DError, match="already trained 2,048 steps"):
+        train(tiny(), folder, steps=2048, resume=True, progress_bar=False)
+
+
+def test_a_policy_of_another_observation_layout_is_refused(tmp_path, trained):
+    folder, _ = trained
+    other = tmp_path / "other"
+    other.mkdir()
+    for name in ("policy.zip", "vecnormalize.pkl"):
+        (other / name).write_bytes((folder / name).read_bytes())
+    info = json.loads((folder / "preset.json").read_text())
+    info["observation_names"] = info["observation_names"][:29] + ["activity_walk"] + info["observation_names"][29:]
+    (other / "preset.json").write_text(json.dumps(info))
+    with pytest.raises(Exo2DError, match="another observation layout: entry 29 is 'activity_walk' there and 'l_foot_contact'"):
+        load_policy(other)
+
+
+def test_a_model_for_another_env_is_refused(tmp_path, trained):
+    from stable_baselines3 import PPO
+
+    folder, _ = trained
+    other = tmp_path / "pendulum"
+    other.mkdir()
+    PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64, device="cpu").save(other / "policy.zip")
+    (other / "preset.json").write_text((folder / "preset.json").read_text())
+    with pytest.raises(Exo2DError, match=r"observations of shape \(3,\).*this env has \(34,\)"):
+        load_policy(other)
+
+
+def test_evaluate_json_matches_a_hand_rollout(trained):
+    folder, _ = trained
+    result = subprocess.run([sys.executable, "-m", "exo2d", "evaluate", str(folder), "--episodes", "2", "--seconds", "2",
+                             "--seed", "5", "--json"], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    scores = json.loads(result.stdout)
+    for key in ("mean_distance_m", "mean_speed_mps", "fall_rate", "mean_episode_s", "reward_terms",
+                "step_frequency_hz", "foot_slip_m_per_step"):
+        assert key in scores
+    policy = load_policy(folder)
+    env = policy.make_env(max_episode_seconds=2)
+    distances, returns, lengths = [], [], []
+    for seed in (5, 6):
+        obs, _ = env.reset(seed=seed)
+        total, info = 0.0, {}
+        while True:
+            obs, reward, terminated, truncated, info = env.step(policy(obs))
+            total += reward
+            if terminated or truncated:
+                break
+        distances.append(info["distance"])
+        returns.append(total)
+        lengths.append(info["time"])
+    assert scores["mean_distance_m"] == pytest.approx(np.mean(distances))
+    assert scores["mean_return"] == pytest.approx(np.mean(returns))
+    assert scores["mean_episode_s"] == pytest.approx(np.mean(lengths))
+    assert set(scores["reward_terms"]) == {"hip", "knee", "foot", "forward", "posture", "inclination"}
+
+
+def test_gait_counts_only_real_steps():
+    def info(t, left, right, left_y, right_y=0.06):
+        return {"foot_contacts": np.array([left, right], float), "ankles": np.array([[0.01 * t, left_y], [0.0, right_y]]),
+                "foot_slip_speed": np.array([0.3 * left, 0.0]),
+                "distance": 0.01 * t, "time": t / 30, "reward_terms": {"hip": 1.0}}
+    lifted = [info(t, 0.0 if 5 <= t < 15 else 1.0, 1.0, 0.06 + (0.05 if 5 <= t < 15 else 0.0)) for t in range(30)]
+    tapping = [info(t, 0.0 if t % 2 else 1.0, 1.0, 0.065 if t % 2 else 0.06) for t in range(30)]
+    stats = gait_stats(lifted, [1.0] * 30, False)
+    assert stats.steps == 1
+    assert stats.slip_m == pytest.approx(0.3 * 20 / 30)  # 20 steps on the ground sliding at 0.3 m/s
+    assert gait_stats(tapping, [1.0] * 30, False).steps == 0  # toe taps with 5 mm clearance are not steps
+
+
+def test_render_and_evaluate_cli_with_a_trained_folder(tmp_path, trained):
+    folder, _ = trained
+    out = tmp_path / "walk.gif"
+    result = subprocess.run([sys.executable, "-m", "exo2d", "render", str(folder), "--seconds", "1", "--out", str(out)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    with Image.open(out) as gif:
+        assert gif.n_frames >= 2
+    result = subprocess.run([sys.executable, "-m", "exo2d", "evaluate", str(tmp_path / "nothing")],
+                            capture_output=True, text=True)
+    assert result.returncode == 2 and result.stderr.startswith("exo2d: error:") and "Traceback" not in result.stderr
+
+
+def test_ctrl_c_saves_and_exits(tmp_path):
+    folder = tmp_path / "interrupted"
+    process = subprocess.Popen([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--steps", "10000000",
+                                "--n-envs", "2", "--out", str(folder), "--no-progress"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (folder / "progress.csv").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert "interrupted at" in stdout and "Traceback" not in stderr
+    assert load_policy(folder).steps > 0
