@@ -9,6 +9,7 @@ nav:
       - The env: reference/env.md
       - The reward: reference/reward.md
       - Activity recognition: reference/har.md
+      - Training: reference/training.md
       - The CLI: reference/cli.md
 markdown_extensions:
   - admonition

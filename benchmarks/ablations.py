@@ -20,27 +20,37 @@ from exo2d.train import train
 FORWARD = {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True}
 NO_KNEE_PENALTY = {**FORWARD, "foot_ahead_of_knee_penalty": 0.0}
 
+def _residual(**extra):
+    """The walk preset's env with some settings changed."""
+    return {**WALK.env, **extra}
+
+
 VARIANTS = {
-    # name: (steps, env overrides of the case report)
-    "case-report": (600_000, {}),
+    # name: (steps, env overrides of the case report's setting; None = the walk preset itself)
     "forward": (600_000, {"reward": FORWARD, "alternate_legs": False, "flight_limit_s": 0.1}),
     "forward, stance hip, touchdown": (600_000, {"reward": FORWARD, "switch_rule": "touchdown", "flight_limit_s": 0.1,
                                                  "stance_actuated": ["hip"]}),
     "forward, no -10": (600_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1}),
     "forward x2, no -10": (600_000, {"reward": {**NO_KNEE_PENALTY, "c_forward": 16.0}, "alternate_legs": False,
                                      "flight_limit_s": 0.1}),
+    "forward, no -10, imitation (torque)": (600_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False,
+                                                      "flight_limit_s": 0.1, "switch_rule": "clock",
+                                                      "gait": {"clock_hz": 0.9, "imitation_weight": 10.0}}),
     "+ min speed": (600_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
                               "min_speed_mps": 0.5}),
     "+ min speed, imitation (torque)": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
                                                   "min_speed_mps": 0.5, "switch_rule": "clock",
                                                   "gait": {"clock_hz": 0.9, "imitation_weight": 10.0}}),
-    "+ min speed, position": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
-                                        "min_speed_mps": 0.5, "action_mode": "position"}),
-    "+ min speed, position, imitation, slip": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False,
-                                                         "flight_limit_s": 0.1, "min_speed_mps": 0.5,
-                                                         "action_mode": "position", "switch_rule": "clock",
-                                                         "gait": {"clock_hz": 0.9, "imitation_weight": 10.0,
-                                                                  "slip_weight": 10.0}}),
+    "+ min speed, position targets": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
+                                                "min_speed_mps": 0.5, "action_mode": "position"}),
+    "residual 0.5 rad, moving-leg terms": (800_000, _residual(residual_range_rad=0.5, reward_leg="moving")),
+    "residual 0.5 rad, moving-leg terms, imitation": (800_000, _residual(residual_range_rad=0.5, reward_leg="moving",
+                                                                         gait={"clock_hz": 0.9, "slip_weight": 10.0,
+                                                                               "imitation_weight": 5.0})),
+    "residual 0.5 rad": (800_000, _residual(residual_range_rad=0.5)),
+    "residual 0.5 rad, with -10": (800_000, _residual(residual_range_rad=0.5, reward=FORWARD)),
+    "residual 0.15 rad": (800_000, _residual(residual_range_rad=0.15)),
+    "walk, 800k steps": (800_000, _residual()),
     "walk": (None, None),
 }
 

@@ -173,6 +173,8 @@ class BodyState(NamedTuple):
     """False when any body's state is NaN or infinite."""
     max_angular_speed: float
     """Angular speed of the fastest-spinning body (rad/s)."""
+    soles: np.ndarray
+    """(2,): height of each foot's lowest point (m, world frame)."""
 
 
 class BodyReader:
@@ -282,6 +284,7 @@ class Biped:
         self.foot_shapes: List[pymunk.Poly] = []
         sole = -c.ankle_height
         foot_outline = [(-c.heel_length, sole), (c.toe_length, sole), (c.toe_length, sole + 0.03), (0.0, 0.0), (-c.heel_length, sole + 0.04)]
+        self._foot_outline = np.array(foot_outline)
         angles = [float(a) for a in joint_angles]
         for leg in range(2):
             hip_angle, knee_angle, ankle_angle = angles[3 * leg: 3 * leg + 3]
@@ -398,6 +401,9 @@ class Biped:
         velocity = raw[0, 3:5]
         finite = bool(np.isfinite(raw).all())
         angle, angular_velocity = raw[:, 2], raw[:, 5]
+        feet = raw[[3, 6]]  # foot origins are at the ankles
+        soles = feet[:, 1] + (np.outer(np.sin(angle[[3, 6]]), self._foot_outline[:, 0])
+                              + np.outer(np.cos(angle[[3, 6]]), self._foot_outline[:, 1])).min(axis=1)
         return BodyState(
             # Thigh, shank and foot origins are at the hip, the knee and the ankle.
             joints=raw[1:, 0:2].reshape(2, 3, 2),
@@ -409,6 +415,7 @@ class Biped:
             pelvis_angular_velocity=float(angular_velocity[0]),
             finite=finite,
             max_angular_speed=float(np.abs(angular_velocity).max()) if finite else math.inf,
+            soles=soles,
         )
 
     def joint_angles(self) -> np.ndarray:

@@ -75,6 +75,8 @@ class EnvConfig:
     """A segment spinning faster than this (rad/s) counts as a physics blow-up."""
     first_moving_leg: str = "left"
     """The leg driven by the first action of an episode."""
+    reward_leg: str = "moving"
+    """The leg the case report's terms are evaluated on: "moving" (the paper) or "stance"."""
     stance_actuated: Tuple[str, ...] = ()
     """Stance-leg joints ("hip", "knee", "ankle") driven by the action instead of held by springs."""
     flight_limit_s: Optional[float] = None
@@ -113,6 +115,8 @@ class EnvConfig:
             raise ValueError(f"EnvConfig.servo_gain must be a number > 0, got {self.servo_gain!r}")
         if self.switch_rule not in SWITCH_RULES:
             raise ValueError(f"EnvConfig.switch_rule must be one of {', '.join(SWITCH_RULES)}, got {self.switch_rule!r}")
+        if self.reward_leg not in ("moving", "stance"):
+            raise ValueError(f"EnvConfig.reward_leg must be 'moving' or 'stance', got {self.reward_leg!r}")
         if self.first_moving_leg not in LEGS:
             raise ValueError(f"EnvConfig.first_moving_leg must be 'left' or 'right', got {self.first_moving_leg!r}")
         if not (isinstance(self.stance_actuated, (tuple, list)) and set(self.stance_actuated) <= set(JOINTS)):
@@ -221,7 +225,8 @@ class Exo2DEnv(gym.Env):
     (pelvis x progress since reset, m), ``fell``, ``physics_blowup``, ``time`` (s),
     ``foot_contacts`` (left, right), ``foot_slip_speed`` (horizontal speed of each
     sole at its contact points, m/s), ``ankles`` (world x, y of the left and
-    right ankle, m), ``flight`` and ``too_slow``.
+    right ankle, m), ``sole_heights`` (each sole's lowest point above the ground,
+    m), ``flight`` and ``too_slow``.
 
     ## Arguments
     ``Exo2DEnv(render_mode=None, config=None, **overrides)``: ``config`` is an
@@ -298,7 +303,8 @@ class Exo2DEnv(gym.Env):
         self._last_obs = self._observation()
         info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
                 "physics_blowup": False, "time": 0.0, "foot_contacts": self._contacts.copy(),
-                "foot_slip_speed": self._slip.copy(), "ankles": self._state.joints[:, 2].copy()}
+                "foot_slip_speed": self._slip.copy(), "ankles": self._state.joints[:, 2].copy(),
+                "sole_heights": self._sole_heights()}
         if self.render_mode == "human":
             self.render()
         return self._last_obs.copy(), info
@@ -321,7 +327,8 @@ class Exo2DEnv(gym.Env):
                 target = np.clip(reference_pose(phase, c.gait.stance_fraction) + a * c.residual_range_rad, low, high)
             rates = np.clip(c.servo_gain * (target - self._state.joint_angles), -self._max_speeds, self._max_speeds)
             self.biped.set_servos(rates.tolist(), (self._max_torques * mask).tolist())
-        hip_prev_x = float(self._positions[moving, 0, 0])
+        scored = moving if c.reward_leg == "moving" else 1 - moving
+        hip_prev_x = float(self._positions[scored, 0, 0])
         for _ in range(c.substeps):
             self.space.step(self._dt)
         self._time = (self._steps + 1) * self._control_dt
@@ -339,7 +346,7 @@ class Exo2DEnv(gym.Env):
         self._positions = self._reward_frame(state.joints)
         self._contacts, self._slip = self.biped.foot_contacts()
         p = self._positions.tolist()
-        leg = p[moving]
+        leg = p[scored]
         terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward, self._control_dt)
         self._last_terms = terms.as_dict()
         if c.gait.imitation_weight > 0:
@@ -425,6 +432,12 @@ class Exo2DEnv(gym.Env):
             raise ValueError(f"action must be finite, got {', '.join(bad)}")
         return np.clip(a, -1.0, 1.0)
 
+    def _sole_heights(self) -> np.ndarray:
+        """Height of each sole's lowest point above the ground under its ankle (m)."""
+        ankles = self._state.joints[:, 2]
+        ground = np.array([self.config.terrain.height_at(float(x)) for x in ankles[:, 0]])
+        return self._state.soles - ground
+
     def _reward_frame(self, world: np.ndarray) -> np.ndarray:
         """World joint positions to the reward frame (y = 0 at the standing hip height)."""
         ground = self.config.terrain.height_at(0.5 * float(world[0, 0, 0] + world[1, 0, 0]))
@@ -508,6 +521,7 @@ class Exo2DEnv(gym.Env):
             "foot_contacts": self._contacts.copy(),
             "foot_slip_speed": self._slip.copy(),
             "ankles": self._state.joints[:, 2].copy(),
+            "sole_heights": self._sole_heights(),
         }
 
 

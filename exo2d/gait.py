@@ -1,9 +1,10 @@
 """What a rollout's gait looks like: distance, speed, falls, footfalls, foot slip, swing clearance.
 
 Footfalls are counted from the env's foot contacts, but only after a swing in
-which the ankle rose ``min_clearance_m`` above its height at lift-off: a toe
-that taps the ground without lifting is not a step (a frozen split that taps
-its toes would otherwise read as a fine gait).
+which the whole sole rose ``min_clearance_m`` above the ground: a toe that taps
+or drags is not a step (a frozen split that taps its toes would otherwise read
+as a fine gait). Slip is measured where the sole touches the ground, so rolling
+over the heel or the toe is not slip.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ class GaitStats:
     slip_m: float
     """How far the soles slid while on the ground, at their contact points (m, both feet)."""
     clearances_m: List[float] = field(default_factory=list)
-    """Highest ankle rise above lift-off in each swing (m)."""
+    """Highest lowest-sole-point height of each counted swing (m)."""
     reward: float = 0.0
     """Return of the episode."""
     reward_terms: Dict[str, float] = field(default_factory=dict)
@@ -56,25 +57,24 @@ def gait_stats(infos: Sequence[Dict[str, Any]], rewards: Sequence[float], termin
     if not infos:
         return GaitStats(0.0, 0.0, terminated, 0, 0.0)
     contacts = np.array([info["foot_contacts"] for info in infos]) > 0
-    ankles = np.array([info["ankles"] for info in infos])  # (T, 2, 2)
     slips = np.array([info["foot_slip_speed"] for info in infos])  # (T, 2) m/s at the contact points
     dt = float(infos[0]["time"]) if len(infos) == 1 else float(infos[1]["time"] - infos[0]["time"])
+    soles = np.array([info["sole_heights"] for info in infos])  # (T, 2) lowest sole point above the ground
     steps, slip, clearances = 0, 0.0, []
     for foot in range(2):
-        lift_height, peak = None, 0.0
+        swinging, peak = False, 0.0
         for t in range(len(infos)):
-            x, y = ankles[t, foot]
             if contacts[t, foot]:
                 slip += abs(slips[t, foot]) * dt
-                if lift_height is not None:  # a landing
+                if swinging:  # a landing
                     if peak >= min_clearance_m:
                         steps += 1
                         clearances.append(peak)
-                    lift_height = None
+                    swinging = False
             else:
-                if lift_height is None:
-                    lift_height, peak = y, 0.0
-                peak = max(peak, y - lift_height)
+                if not swinging:
+                    swinging, peak = True, 0.0
+                peak = max(peak, soles[t, foot])
     terms = {name: float(np.mean([info["reward_terms"].get(name, 0.0) for info in infos])) for name in infos[0]["reward_terms"]}
     return GaitStats(
         distance_m=float(infos[-1]["distance"]),

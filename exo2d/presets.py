@@ -131,39 +131,60 @@ CASE_REPORT = Preset(
 )
 
 WALK_CHANGES: Tuple[Change, ...] = (
-    Change("R_forward pays C_fwd = 8 per m/s of the moving hip, and backward motion costs",
+    Change("R_forward pays C_fwd = 8 per m/s of hip speed, and backward motion costs",
            "the paper's 20 per metre per step is 0.33 a step at 0.5 m/s against 6.5 for standing, and moving "
-           "backwards is free: PPO learns to stand, then drifts backwards"),
-    Change("the moving leg changes when its foot lands ahead of the other (touchdown), at the latest after 0.8 s",
-           "swapping every 1/30 s step gave a skating shuffle with 19 foot taps a second"),
+           "backwards is free: the case-report policy balances and drifts backwards (-2.1 m in 20 s)"),
+    Change("the episode ends when the pelvis falls behind a line moving at 0.5 m/s (from t = 2 s)",
+           "with gamma = 1, 600 steps of posture terms (about 6.5 each) make standing the safe optimum: every "
+           "variant without this constraint stood or froze in a split (0.8-3.2 m in 20 s)"),
     Change("the episode ends when both feet are off the ground for 0.1 s",
            "with a strong forward term the cheapest gait was leaping; a walk keeps a foot on the ground "
            "(the case report: 'at each step, one foot should remain in contact with the ground')"),
-    Change("the stance hip is driven by the action (stance knee and ankle stay on their springs)",
-           "with the stance hip spring-held the pelvis pitches with the stance leg as it rotates over the foot "
-           "and the walker falls forward; the stance hip is what keeps the trunk upright in human walking"),
+    Change("actions are offsets (within 0.25 rad) from a reference walking pose that moves with a 0.9 Hz gait "
+           "clock, tracked by position-controlled actuators; the clock is in the observation",
+           "with torque actions the same constraints gave 3.7 m with every episode ended early; with free "
+           "joint-angle targets, a lopsided lunge (one leg stepping, the other dragged); offsets of 0.5 rad "
+           "let a foot drag (slip 18-20 cm a step); 0.15 rad had walked 1 m when stopped at 365k steps"),
+    Change("all six joints are actuated and the moving leg follows the gait clock",
+           "the reference moves the stance leg too (the stance hip carries the trunk over the foot), which "
+           "spring-held stance joints cannot do"),
+    Change("the case report's terms are evaluated on the stance leg, and its -10 'foot ahead of knee' is 0",
+           "on the swing leg, R_foot and R_knee pay for keeping the swing foot low, and the -10 fires in every "
+           "normal swing and heel strike, where the knee extends before the foot lands. Measured effect so far: "
+           "faster learning (4.3 m at 200k steps against 1.3 m with the -10), little at 800k steps"),
+    Change("a planted foot's slip speed at its contact points is penalised (R_slip, 10 per m/s)",
+           "without it the walker slid its push-off toe along the ground"),
 )
+
+WALK_ENV: Dict[str, Any] = {
+    "reward": {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True,
+               "foot_ahead_of_knee_penalty": 0.0},
+    "reward_leg": "stance",
+    "min_speed_mps": 0.5,
+    "flight_limit_s": 0.1,
+    "action_mode": "residual",
+    "residual_range_rad": 0.25,
+    "alternate_legs": False,
+    "switch_rule": "clock",
+    "gait": {"clock_hz": 0.9, "slip_weight": 10.0},
+}
 
 WALK = Preset(
     name="walk",
-    description="The smallest set of changes to the case report's setting that PPO learns a walk with.",
-    env={
-        "reward": {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True},
-        "switch_rule": "touchdown",
-        "flight_limit_s": 0.1,
-        "stance_actuated": ("hip",),
-    },
+    description="The case report's setting with the changes PPO needed to learn to walk on a laptop CPU.",
+    env=WALK_ENV,
     ppo=PPOConfig(),
-    total_timesteps=800_000,
+    total_timesteps=600_000,
+    checkpoints=6,
     changes=WALK_CHANGES,
 )
 
 QUICK = Preset(
     name="quick",
-    description="walk, sized for a lesson on a laptop.",
-    env=WALK.env,
+    description="walk, sized for a lesson on a laptop (about 4 minutes on 2 cores).",
+    env=WALK_ENV,
     ppo=PPOConfig(),
-    total_timesteps=300_000,
+    total_timesteps=400_000,
     checkpoints=4,
     changes=WALK_CHANGES,
 )

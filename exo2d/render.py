@@ -188,6 +188,9 @@ def save_gif(frames: Frames, path: Union[str, os.PathLike], fps: float = 30.0) -
     try:
         duration = int(round(1000.0 / fps))
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=duration, loop=0, optimize=False)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a GIF is for sharing
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -272,8 +272,9 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
             interrupted = True
         wall = time.perf_counter() - started
         _save_model(model, vec, folder)
-        if not interrupted and (not callback.checkpoints or callback.checkpoints[-1]["steps"] != model.num_timesteps):
-            callback.checkpoint()
+        rollout = ppo_config.n_envs * ppo_config.n_steps
+        if not interrupted and (not callback.checkpoints or model.num_timesteps - callback.checkpoints[-1]["steps"] >= rollout):
+            callback.checkpoint()  # the end of training, unless a checkpoint was written within the last rollout
         _write_outputs(folder, callback.checkpoints, preset)
         return TrainResult(folder, int(model.num_timesteps), wall, interrupted,
                            [{k: v for k, v in c.items() if k != "frames"} for c in callback.checkpoints])

@@ -34,8 +34,11 @@ def main() -> None:
     for name in (MODEL_FILE, NORMALIZE_FILE, PRESET_FILE):
         shutil.copyfile(args.run / name, target / name)
     info = json.loads((target / PRESET_FILE).read_text())
+    from exo2d.presets import get_preset
+
+    steps_option = "" if info["total_timesteps"] == get_preset(info["preset"]).total_timesteps else f" --steps {info['total_timesteps']}"
     record = {
-        "command": f"exo2d train --preset {info['preset']} --seed {info['seed']} --steps {policy.steps}",
+        "command": f"exo2d train --preset {info['preset']} --seed {info['seed']}{steps_option}",
         "steps": policy.steps,
         "evaluate": f"exo2d evaluate {args.name} --episodes 5 --seed 0 --json",
         "result": result,

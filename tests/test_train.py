@@ -130,7 +130,7 @@ def test_evaluate_json_matches_a_hand_rollout(trained):
 
 def test_gait_counts_only_real_steps():
     def info(t, left, right, left_y, right_y=0.06):
-        return {"foot_contacts": np.array([left, right], float), "ankles": np.array([[0.01 * t, left_y], [0.0, right_y]]),
+        return {"foot_contacts": np.array([left, right], float), "sole_heights": np.array([left_y - 0.06, right_y - 0.06]),
                 "foot_slip_speed": np.array([0.3 * left, 0.0]),
                 "distance": 0.01 * t, "time": t / 30, "reward_terms": {"hip": 1.0}}
     lifted = [info(t, 0.0 if 5 <= t < 15 else 1.0, 1.0, 0.06 + (0.05 if 5 <= t < 15 else 0.0)) for t in range(30)]
@@ -167,3 +167,13 @@ def test_ctrl_c_saves_and_exits(tmp_path):
     assert process.returncode == 130, stderr
     assert "interrupted at" in stdout and "Traceback" not in stderr
     assert load_policy(folder).steps > 0
+
+
+def test_the_walk_preset_trains_end_to_end(tmp_path):
+    folder = tmp_path / "walk"
+    result = train(tiny("walk"), folder, steps=1024, seed=0, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    assert result.steps == 1024
+    policy = load_policy(folder)
+    assert policy.env_config.action_mode == "residual" and policy.env_config.gait.clock_hz == 0.9
+    assert policy.make_env().observation_space.shape == (36,)
+    assert {c["what"] for c in policy.info["changes"]} == {c.what for c in get_preset("walk").changes}

@@ -25,9 +25,18 @@ def standing_frame(path: Path) -> None:
     print(f"wrote {path}")
 
 
+def walking_gif(path: Path, seconds: float = 6.0) -> None:
+    """The bundled walk policy (what `exo2d demo` draws)."""
+    from exo2d.rollout import render_gif
+
+    episode = render_gif("walk", path, seconds=seconds, seed=0)
+    print(f"wrote {path}: {episode.distance:.2f} m in {seconds:g} s")
+
+
 def main() -> None:
     IMAGES.mkdir(parents=True, exist_ok=True)
     standing_frame(IMAGES / "standing.png")
+    walking_gif(IMAGES / "walk.gif")
 
 
 if __name__ == "__main__":

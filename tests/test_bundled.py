@@ -1,0 +1,44 @@
+"""The bundled policies load with the installed Stable-Baselines3 and do what the docs say."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+from PIL import Image
+
+from exo2d import gait
+from exo2d.policies import BUNDLED, bundled_dir, load_policy
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_bundled_policy_is_small_and_loads(name):
+    folder = bundled_dir(name)
+    assert sum(p.stat().st_size for p in folder.iterdir()) < 1_000_000
+    policy = load_policy(name)
+    record = json.loads((folder / "evaluation.json").read_text())
+    assert record["command"].startswith(f"exo2d train --preset {policy.info['preset']}")
+    assert policy.steps == record["steps"]
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_bundled_policy_reproduces_its_recorded_evaluation(name):
+    policy = load_policy(name)
+    recorded = json.loads((bundled_dir(name) / "evaluation.json").read_text())["result"]
+    first = gait.evaluate(policy, policy.make_env(), episodes=1, seed=0)
+    assert first["mean_distance_m"] == pytest.approx(recorded["distances_m"][0], abs=1e-6)
+
+
+def test_case_report_policy_balances_the_whole_episode():
+    policy = load_policy("case-report")
+    result = gait.evaluate(policy, policy.make_env(), episodes=3, seed=10)
+    assert result["fall_rate"] == 0.0 and result["mean_episode_s"] == pytest.approx(20.0)
+
+
+def test_demo_writes_a_gif_of_the_bundled_walker(tmp_path):
+    out = tmp_path / "demo.gif"
+    result = subprocess.run([sys.executable, "-m", "exo2d", "demo", "--out", str(out), "--seconds", "2"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    with Image.open(out) as gif:
+        assert gif.n_frames == 61
