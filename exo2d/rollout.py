@@ -103,8 +103,11 @@ def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds
         if str(policy) in BUILTIN_POLICIES:
             policy = get_policy(str(policy), seed=seed)
         else:
-            from .policies import load_policy  # imports Stable-Baselines3
+            from .policies import BUNDLED, load_policy  # imports Stable-Baselines3
 
+            if not Path(policy).exists() and str(policy) not in BUNDLED:
+                raise Exo2DError(f"unknown policy {str(policy)!r}: expected a training folder, a bundled policy "
+                                 f"({', '.join(BUNDLED)}), {' or '.join(BUILTIN_POLICIES)}")
             trained = load_policy(policy)
             config = config if config is not None else trained.env_config
             policy = trained

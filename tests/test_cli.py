@@ -47,7 +47,8 @@ def test_render_writes_a_gif(tmp_path):
 def test_unknown_policy_is_a_one_line_error(tmp_path):
     result = run("render", "dance", "--out", str(tmp_path / "x.gif"))
     assert result.returncode == 2
-    assert result.stderr.strip() == "exo2d: error: unknown policy 'dance': expected one of random, zero"
+    assert result.stderr.strip() == ("exo2d: error: unknown policy 'dance': expected a training folder, "
+                                     "a bundled policy (walk, case-report), random or zero")
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "x.gif").exists()
 
