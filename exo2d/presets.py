@@ -179,14 +179,12 @@ WALK = Preset(
     changes=WALK_CHANGES,
 )
 
-QUICK = Preset(
+QUICK = dataclasses.replace(
+    WALK,
     name="quick",
     description="walk, sized for a lesson on a laptop (about 4 minutes on 2 cores).",
-    env=WALK_ENV,
-    ppo=PPOConfig(),
     total_timesteps=400_000,
     checkpoints=4,
-    changes=WALK_CHANGES,
 )
 
 PRESETS: Dict[str, Preset] = {p.name: p for p in (CASE_REPORT, WALK, QUICK)}

@@ -10,7 +10,7 @@ import pytest
 
 import exo2d
 from exo2d.body import Biped, BodyConfig
-from exo2d.env import EnvConfig, Exo2DEnv, observation_names
+from exo2d.env import Exo2DEnv, observation_names
 from exo2d.reward import GROUND_POS, reward_terms
 
 

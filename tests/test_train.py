@@ -5,7 +5,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from exo2d.errors import Exo2DError
 from exo2d.gait import gait_stats
 from exo2d.policies import load_policy
 from exo2d.presets import PPOConfig, Preset, get_preset
-from exo2d.rollout import run_episode
 from exo2d.train import train
 
 TINY = PPOConfig(n_envs=2, n_steps=256, batch_size=256, n_epochs=2)
