@@ -50,7 +50,8 @@ VARIANTS = {
     "residual 0.5 rad": (800_000, _residual(residual_range_rad=0.5)),
     "residual 0.5 rad, with -10": (800_000, _residual(residual_range_rad=0.5, reward=FORWARD)),
     "residual 0.15 rad": (800_000, _residual(residual_range_rad=0.15)),
-    "walk, 800k steps": (800_000, _residual()),
+    "walk, slip 10 per m/s": (600_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
+    "walk, slip 10 per m/s, 800k steps": (800_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
     "walk": (None, None),
 }
 

@@ -228,6 +228,14 @@ class Exo2DEnv(gym.Env):
     right ankle, m), ``sole_heights`` (each sole's lowest point above the ground,
     m), ``flight`` and ``too_slow``.
 
+    ## Beyond the case report (all off by default)
+    ``action_mode="position"`` (joint-angle targets) or ``"residual"`` (offsets
+    from a reference gait on a clock, ``gait=GaitConfig(clock_hz=...)``) for
+    position-controlled actuators; ``reward_leg="stance"``; ``stance_actuated``;
+    ``flight_limit_s`` and ``min_speed_mps`` terminations; the ``imitation`` and
+    ``slip`` reward terms of ``exo2d.shaping``, which then appear in
+    ``info["reward_terms"]`` too. The ``walk`` training preset uses them.
+
     ## Arguments
     ``Exo2DEnv(render_mode=None, config=None, **overrides)``: ``config`` is an
     ``EnvConfig`` and any of its fields can be overridden by keyword, e.g.

@@ -139,7 +139,8 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "variant without this constraint stood or froze in a split (0.8-3.2 m in 20 s)"),
     Change("the episode ends when both feet are off the ground for 0.1 s",
            "with a strong forward term the cheapest gait was leaping; a walk keeps a foot on the ground "
-           "(the case report: 'at each step, one foot should remain in contact with the ground')"),
+           "(the case report: 'at each step, one foot should remain in contact with the ground'). The prototype's "
+           "finding (22.7 m of leaps 1 m high); not re-measured here"),
     Change("actions are offsets (within 0.25 rad) from a reference walking pose that moves with a 0.9 Hz gait "
            "clock, tracked by position-controlled actuators; the clock is in the observation",
            "with torque actions the same constraints gave 3.7 m with every episode ended early; with free "
@@ -147,13 +148,14 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "let a foot drag (slip 18-20 cm a step); 0.15 rad had walked 1 m when stopped at 365k steps"),
     Change("all six joints are actuated and the moving leg follows the gait clock",
            "the reference moves the stance leg too (the stance hip carries the trunk over the foot), which "
-           "spring-held stance joints cannot do"),
+           "spring-held stance joints cannot do (not measured on its own)"),
     Change("the case report's terms are evaluated on the stance leg, and its -10 'foot ahead of knee' is 0",
            "on the swing leg, R_foot and R_knee pay for keeping the swing foot low, and the -10 fires in every "
            "normal swing and heel strike, where the knee extends before the foot lands. Measured effect so far: "
            "faster learning (4.3 m at 200k steps against 1.3 m with the -10), little at 800k steps"),
-    Change("a planted foot's slip speed at its contact points is penalised (R_slip, 10 per m/s)",
-           "without it the walker slid its push-off toe along the ground"),
+    Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
+           "without it the walker slid its push-off toe along the ground; at 10 per m/s seed 1 still slid "
+           "12 cm a step, at 20 the slip is 3.7-5.0 cm"),
 )
 
 WALK_ENV: Dict[str, Any] = {
@@ -166,7 +168,7 @@ WALK_ENV: Dict[str, Any] = {
     "residual_range_rad": 0.25,
     "alternate_legs": False,
     "switch_rule": "clock",
-    "gait": {"clock_hz": 0.9, "slip_weight": 10.0},
+    "gait": {"clock_hz": 0.9, "slip_weight": 20.0},
 }
 
 WALK = Preset(
@@ -183,7 +185,7 @@ QUICK = dataclasses.replace(
     WALK,
     name="quick",
     description="walk, sized for a lesson on a laptop (about 4 minutes on 2 cores).",
-    total_timesteps=400_000,
+    total_timesteps=500_000,
     checkpoints=4,
 )
 
