@@ -173,8 +173,8 @@ class BodyState(NamedTuple):
     """False when any body's state is NaN or infinite."""
     max_angular_speed: float
     """Angular speed of the fastest-spinning body (rad/s)."""
-    soles: np.ndarray
-    """(2,): height of each foot's lowest point (m, world frame)."""
+    foot_angles: np.ndarray
+    """(2,): absolute angle of each foot (rad)."""
 
 
 class BodyReader:
@@ -401,9 +401,6 @@ class Biped:
         velocity = raw[0, 3:5]
         finite = bool(np.isfinite(raw).all())
         angle, angular_velocity = raw[:, 2], raw[:, 5]
-        feet = raw[[3, 6]]  # foot origins are at the ankles
-        soles = feet[:, 1] + (np.outer(np.sin(angle[[3, 6]]), self._foot_outline[:, 0])
-                              + np.outer(np.cos(angle[[3, 6]]), self._foot_outline[:, 1])).min(axis=1)
         return BodyState(
             # Thigh, shank and foot origins are at the hip, the knee and the ankle.
             joints=raw[1:, 0:2].reshape(2, 3, 2),
@@ -415,8 +412,14 @@ class Biped:
             pelvis_angular_velocity=float(angular_velocity[0]),
             finite=finite,
             max_angular_speed=float(np.abs(angular_velocity).max()) if finite else math.inf,
-            soles=soles,
+            foot_angles=angle[[3, 6]],
         )
+
+    def sole_heights(self, state: BodyState) -> np.ndarray:
+        """World height of each foot's lowest point (m) in ``state``, shape (2,)."""
+        xs, ys = self._foot_outline[:, 0], self._foot_outline[:, 1]
+        sin, cos = np.sin(state.foot_angles), np.cos(state.foot_angles)
+        return state.joints[:, 2, 1] + (sin[:, None] * xs + cos[:, None] * ys).min(axis=1)
 
     def joint_angles(self) -> np.ndarray:
         """Joint angles (rad) in the action's order, shape (6,)."""

@@ -444,7 +444,7 @@ class Exo2DEnv(gym.Env):
         """Height of each sole's lowest point above the ground under its ankle (m)."""
         ankles = self._state.joints[:, 2]
         ground = np.array([self.config.terrain.height_at(float(x)) for x in ankles[:, 0]])
-        return self._state.soles - ground
+        return self.biped.sole_heights(self._state) - ground
 
     def _reward_frame(self, world: np.ndarray) -> np.ndarray:
         """World joint positions to the reward frame (y = 0 at the standing hip height)."""
