@@ -72,11 +72,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     policy = load_policy(args.model)
     overrides = {"max_episode_seconds": args.seconds} if args.seconds else {}
-    result = gait.evaluate(policy, policy.make_env(**overrides), episodes=args.episodes, seed=args.seed)
+    env = policy.make_env(**overrides)
+    result = gait.evaluate(policy, env, episodes=args.episodes, seed=args.seed)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{args.model}: {result['episodes']} episodes of up to {policy.make_env(**overrides).config.max_episode_seconds:g} s")
+    print(f"{args.model}: {result['episodes']} episodes of up to {env.config.max_episode_seconds:g} s")
     print(f"  distance {result['mean_distance_m']:.2f} m, speed {result['mean_speed_mps']:.2f} m/s, "
           f"fall rate {result['fall_rate']:.0%}, episode {result['mean_episode_s']:.1f} s, return {result['mean_return']:.1f}")
     print(f"  steps {result['step_frequency_hz']:.2f}/s, foot slip {100 * result['foot_slip_m_per_step']:.1f} cm per step, "

@@ -422,6 +422,11 @@ class Exo2DEnv(gym.Env):
         return self._positions.copy()
 
     @property
+    def last_reward_terms(self) -> Dict[str, float]:
+        """The reward terms of the last step (zeros after a reset)."""
+        return dict(self._last_terms)
+
+    @property
     def next_moving_leg(self) -> str:
         """The leg the next action drives ("left" or "right")."""
         return LEGS[self._moving]

@@ -59,7 +59,7 @@ class PPOConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise Exo2DError(f"{name} must be a whole number >= 1, got {value!r}")
-        if (self.n_envs * self.n_steps) % self.batch_size and self.batch_size > self.n_envs * self.n_steps:
+        if self.batch_size > self.n_envs * self.n_steps:
             raise Exo2DError(f"batch_size ({self.batch_size}) must not exceed n_envs * n_steps ({self.n_envs * self.n_steps})")
         if not (self.learning_rate > 0 and math.isfinite(self.learning_rate)):
             raise Exo2DError(f"learning_rate must be > 0, got {self.learning_rate!r}")

@@ -98,7 +98,7 @@ def _rollout_frames(policy: TrainedPolicy, seconds: float, seed: int, caption: s
     info = {"distance": 0.0}
     for _ in range(env.config.max_episode_steps):
         obs, _, terminated, truncated, info = env.step(policy(obs))
-        frames.append(renderer.draw(env.biped.pose(), env.config.terrain, terms=env._last_terms,
+        frames.append(renderer.draw(env.biped.pose(), env.config.terrain, terms=env.last_reward_terms,
                                     caption=caption.format(distance=info["distance"])))
         if terminated or truncated:
             break
