@@ -23,7 +23,7 @@ exoskeleton's brake), which Pymunk solves with no Python cost per substep.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Callable, List, NamedTuple, Sequence, Tuple
 
 import numpy as np
@@ -37,6 +37,12 @@ ACTION_NAMES = ("l_hip", "l_knee", "l_foot", "r_hip", "r_knee", "r_foot")
 """The case report's action vector, eq. (2)."""
 
 _BODY_GROUP = 1  # shapes sharing a ShapeFilter group never collide: no self-collision
+
+
+DEFAULT_HEIGHT_M = 1.63
+"""Height of the person the default body is (the 0.4 m thigh is 0.245 of it, Winter's proportion)."""
+DEFAULT_MASS_KG = 65.0
+"""Body mass of the person the default body is (kg)."""
 
 
 @dataclass(frozen=True)
@@ -113,6 +119,28 @@ class BodyConfig:
             elif isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
                 raise ValueError(f"BodyConfig.{name} must be a finite number > 0, got {value!r}")
 
+    @classmethod
+    def for_person(cls, height_m: float, mass_kg: float, **overrides: float) -> "BodyConfig":
+        """The defaults scaled to a person of ``height_m`` and ``mass_kg`` (the defaults are 1.63 m, 65 kg).
+
+        Lengths scale with height (the default 0.4 m thigh is Winter's 0.245 of
+        1.63 m), segment masses with body mass; the actuators' torque and speed
+        limits stay: they are the exoskeleton's motors. ``overrides`` set any
+        field afterwards.
+        """
+        for name, value in (("height_m", height_m), ("mass_kg", mass_kg)):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a number > 0, got {value!r}")
+        base = cls()
+        k_length, k_mass = height_m / DEFAULT_HEIGHT_M, mass_kg / DEFAULT_MASS_KG
+        lengths = ("thigh_length", "shank_length", "hip_spacing", "pelvis_width", "pelvis_height", "ankle_height",
+                   "heel_length", "toe_length", "limb_radius")
+        masses = ("pelvis_mass", "thigh_mass", "shank_mass", "foot_mass")
+        values = {name: getattr(base, name) * k_length for name in lengths}
+        values.update({name: getattr(base, name) * k_mass for name in masses})
+        values.update(overrides)
+        return replace(base, **values)
+
     @property
     def standing_hip_height(self) -> float:
         """Height of the hips above the ground when standing straight (m)."""
@@ -175,6 +203,8 @@ class BodyState(NamedTuple):
     """Angular speed of the fastest-spinning body (rad/s)."""
     foot_angles: np.ndarray
     """(2,): absolute angle of each foot (rad)."""
+    bodies: np.ndarray
+    """(7, 6): x, y (origin), angle, vx, vy (centre of mass) and angular velocity of every segment."""
 
 
 class BodyReader:
@@ -341,6 +371,9 @@ class Biped:
         space.add(*self._bodies, *self._shapes, *constraints)
         self.space = space
         self._reader = BodyReader(space, self._bodies)
+        self.masses = np.array([b.mass for b in self._bodies])
+        self.moments = np.array([b.moment for b in self._bodies])
+        self._centres = np.array([tuple(b.center_of_gravity) for b in self._bodies])
 
     # -- actuation ---------------------------------------------------------------------------
 
@@ -413,6 +446,7 @@ class Biped:
             finite=finite,
             max_angular_speed=float(np.abs(angular_velocity).max()) if finite else math.inf,
             foot_angles=angle[[3, 6]],
+            bodies=raw,
         )
 
     def sole_heights(self, state: BodyState) -> np.ndarray:
@@ -420,6 +454,24 @@ class Biped:
         xs, ys = self._foot_outline[:, 0], self._foot_outline[:, 1]
         sin, cos = np.sin(state.foot_angles), np.cos(state.foot_angles)
         return state.joints[:, 2, 1] + (sin[:, None] * xs + cos[:, None] * ys).min(axis=1)
+
+    def centres_of_mass(self, state: BodyState) -> np.ndarray:
+        """World centre of mass of every segment in ``state``, shape (7, 2)."""
+        angle = state.bodies[:, 2]
+        sin, cos = np.sin(angle), np.cos(angle)
+        cx, cy = self._centres[:, 0], self._centres[:, 1]
+        return state.bodies[:, 0:2] + np.stack([cos * cx - sin * cy, sin * cx + cos * cy], axis=1)
+
+    def sole_spans(self, state: BodyState) -> np.ndarray:
+        """World (heel x, toe x) of each foot's sole in ``state``, shape (2, 2)."""
+        heel, toe = self._foot_outline[0], self._foot_outline[1]
+        sin, cos = np.sin(state.foot_angles), np.cos(state.foot_angles)
+        ankle_x = state.joints[:, 2, 0]
+        return np.stack([ankle_x + cos * heel[0] - sin * heel[1], ankle_x + cos * toe[0] - sin * toe[1]], axis=1)
+
+    def motor_impulses(self) -> List[float]:
+        """The impulse (N m s) each joint's actuator applied in the last physics step, action order."""
+        return [motor.impulse for motor in self.motors]
 
     def joint_angles(self) -> np.ndarray:
         """Joint angles (rad) in the action's order, shape (6,)."""

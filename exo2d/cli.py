@@ -53,9 +53,15 @@ def _cmd_train(args: argparse.Namespace) -> int:
     out = args.out or f"runs/{preset.name}"
     steps = args.steps if args.steps is not None else preset.total_timesteps
     what = "resuming" if args.resume else "training"
+    body = None
+    if args.height is not None or args.mass is not None:
+        from .body import DEFAULT_HEIGHT_M, DEFAULT_MASS_KG, BodyConfig
+
+        body = BodyConfig.for_person(args.height or DEFAULT_HEIGHT_M, args.mass or DEFAULT_MASS_KG)
+        what += f" a {body.thigh_length + body.shank_length:.2f} m leg, {body.total_mass:.1f} kg body:"
     print(f"{what} preset {preset.name!r} for {steps:,} steps into {out} (Ctrl-C saves and stops)")
     result = train(preset, out, steps=steps, seed=args.seed, n_envs=args.n_envs, resume=args.resume,
-                   progress_bar=not args.no_progress)
+                   progress_bar=not args.no_progress, body=body, init_from=args.init_from)
     state = "interrupted at" if result.interrupted else "trained"
     print(f"{state} {result.steps:,} steps in {result.wall_s:.0f} s; wrote {out}/policy.zip, progress.csv, "
           f"learning_curve.png, training.gif and checkpoints/")
@@ -165,6 +171,64 @@ def _cmd_har_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_har_walk(args: argparse.Namespace) -> int:
+    from .har import HARModel
+    from .har_loop import har_walk, load_schedule
+    from .policies import bundled_har_model, load_policy
+
+    policy = load_policy(args.policy)
+    if not policy.env_config.activity.enabled:
+        raise ValueError(f"{args.policy}: this policy was trained without activities; use one trained with "
+                         f"'--preset har-walk' or 'terrains' (bundled: har-walk, terrains)")
+    har_path = args.har or bundled_har_model()
+    model = HARModel.load(har_path) if args.labels == "har" else None
+    schedule = args.schedule
+    if schedule == "sample":
+        from pathlib import Path
+
+        schedule = Path(__file__).resolve().parent / "data" / "har_schedule.csv"
+    recording = load_schedule(schedule, rate_hz=model.windows.rate_hz if model else 50.0)
+    result = har_walk(policy, recording, model, labels=args.labels, gif=args.gif, seed=args.seed, seconds=args.seconds,
+                      frame_every=args.frame_every)
+    print(f"{args.policy} through {schedule}: {result.summary()}")
+    for e in result.events:
+        mark = "" if e.predicted == e.true else "   <- wrong"
+        print(f"  t = {e.time_s:5.2f} s  window {e.window_start_s:5.2f}-{e.time_s:5.2f} s  HAR: {e.predicted:12s} true: {e.true}{mark}")
+    if args.gif:
+        print(f"wrote {args.gif}: {result.frames} frames")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import json
+    import math
+
+    from .compare import CompareConfig, compare, load_controllers, markdown_tables
+    from .har import HARModel
+    from .policies import bundled_har_model
+
+    config = CompareConfig(episodes=args.episodes, seconds=args.seconds, seed=args.seed)
+    controllers = load_controllers(args.rl, args.har_rl)
+    model = HARModel.load(args.har or bundled_har_model())
+    progress = None if args.json else (lambda line: print(line, file=sys.stderr))
+    result = compare(controllers, config, har_model=model, progress=progress)
+    tables = markdown_tables(result)
+    if args.out:
+        from pathlib import Path
+
+        Path(args.out).write_text(tables + "\n")
+    if args.json:
+        def clean(value):
+            return None if isinstance(value, float) and not math.isfinite(value) else value
+
+        print(json.dumps({"rows": [{k: clean(v) for k, v in r.items()} for r in result["rows"]],
+                          "adaptation": [{k: clean(v) for k, v in a.items()} for a in result["adaptation"]],
+                          "config": result["config"]}, indent=2))
+    else:
+        print(tables)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``exo2d`` command."""
     parser = argparse.ArgumentParser(
@@ -174,18 +238,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"exo2d {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    model_help = "a training folder (or its policy.zip), a bundled policy (walk, case-report), or random / zero"
+    model_help = "a training folder (or its policy.zip), a bundled policy (walk, case-report, har-walk, terrains), or random / zero"
     trust = "A model file is a pickle: loading it executes code, so use only model files you trust."
 
     train = sub.add_parser("train", help="train a PPO policy (gamma = 1) and draw its progress",
                            description="Train a PPO policy with a preset; Ctrl-C saves and stops, --resume continues.")
-    train.add_argument("--preset", default="walk", help="case-report, walk or quick (default: walk)")
+    train.add_argument("--preset", default="walk", help="case-report, walk, quick, har-walk or terrains (default: walk)")
     train.add_argument("--steps", type=_positive_int, help="env steps in all (default: the preset's budget)")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's)")
     train.add_argument("--out", metavar="DIR", help="training folder (default: runs/PRESET)")
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.add_argument("--init-from", metavar="MODEL",
+                       help="start from this policy's weights (a training folder or bundled policy) instead of random ones")
+    train.add_argument("--height", type=_positive_float, metavar="M",
+                       help="train for a person this tall (m; the default body is 1.63 m): lengths scale")
+    train.add_argument("--mass", type=_positive_float, metavar="KG",
+                       help="train for a person this heavy (kg; the default is 65 kg): segment masses scale")
     train.set_defaults(func=_cmd_train)
 
     evaluate = sub.add_parser("evaluate", help="measure a policy's gait", description=trust)
@@ -209,6 +279,37 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
     render.add_argument("--seed", type=int, default=0, help="seed of the reset and of the random policy (default: 0)")
     render.set_defaults(func=_cmd_render)
+
+    har_walk = sub.add_parser("har-walk", help="walk through an IMU schedule with HAR in the loop and draw it",
+                              description="Replay an IMU CSV beside the walker: each window is classified when it is "
+                                          "complete and the label goes into the policy's observation; the terrain follows "
+                                          "the CSV's activity column. " + trust)
+    har_walk.add_argument("schedule", metavar="SCHEDULE.csv", nargs="?", default="sample",
+                          help="IMU CSV with an activity column (default: 'sample', the shipped 34 s schedule)")
+    har_walk.add_argument("--policy", default="har-walk", metavar="MODEL",
+                          help="a policy trained with activities (default: the bundled har-walk)")
+    har_walk.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
+    har_walk.add_argument("--labels", choices=("har", "truth", "none"), default="har",
+                          help="what the policy is told: the HAR prediction, the true activity, or nothing (default: har)")
+    har_walk.add_argument("--gif", metavar="OUT.gif", help="GIF to write")
+    har_walk.add_argument("--seconds", type=_positive_float, help="stop after this long (default: the whole schedule)")
+    har_walk.add_argument("--frame-every", type=_positive_int, default=2, metavar="N",
+                          help="draw every N-th step into the GIF (default: 2, i.e. 15 frames/s)")
+    har_walk.add_argument("--seed", type=int, default=0)
+    har_walk.set_defaults(func=_cmd_har_walk)
+
+    compare = sub.add_parser("compare", help="PD baseline against RL without and with HAR labels (HAR paper Tables 3-4)",
+                             description="Speed, metabolic proxy, ZMP stability margin and falls per activity, and the "
+                                         "adaptation time after an activity change, for pd, rl and har-rl. " + trust)
+    compare.add_argument("--episodes", type=_positive_int, default=3, help="episodes per cell (default: 3)")
+    compare.add_argument("--seconds", type=_positive_float, default=10.0, help="episode length (default: 10)")
+    compare.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default: 1000)")
+    compare.add_argument("--rl", default="terrains", metavar="MODEL", help="the label-free policy (default: terrains)")
+    compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told policy (default: har-walk)")
+    compare.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
+    compare.add_argument("--out", metavar="FILE.md", help="also write the Markdown tables here")
+    compare.add_argument("--json", action="store_true", help="print the rows as JSON instead of tables")
+    compare.set_defaults(func=_cmd_compare)
 
     har = sub.add_parser("har", help="human activity recognition from IMU CSV files",
                          description="Human activity recognition from IMU CSV files (HAR paper, section 2.1).")

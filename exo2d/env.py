@@ -12,15 +12,20 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 
+from .activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, activity_of_label
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
+from .har_reward import (HAR_TERM_NAMES, HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
+                         support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
 from .shaping import GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
-from .terrain import FlatTerrain
+from .terrain import Course, Terrain
 
 ACTION_MODES = ("torque", "position", "residual")
 """What an action means: joint torques, joint-angle targets, or target offsets from the gait clock's reference pose."""
 SWITCH_RULES = ("step", "timer", "touchdown", "clock")
 """When the moving leg changes: every control step, every ``switch_period_s``, on touchdown, or with the gait clock."""
+REWARD_MODELS = ("case_report", "har", "both")
+"""Which reward: the case report's eq. (3), the HAR paper's eq. (10), or their sum."""
 
 
 @dataclass(frozen=True)
@@ -31,8 +36,16 @@ class EnvConfig:
     """Body parameters (segment lengths, masses, torque limits, joint ranges)."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """Reward constants; the defaults are the case report's."""
-    terrain: FlatTerrain = field(default_factory=FlatTerrain)
-    """The ground."""
+    terrain: Terrain = field(default_factory=Terrain)
+    """The ground (with an activity, its kind follows the activity)."""
+    activity: ActivityConfig = field(default_factory=ActivityConfig)
+    """Activities (HAR paper): none by default; the activity picks the terrain, the reward emphasis and a one-hot."""
+    reward_model: str = "case_report"
+    """"case_report" (eq. 3), "har" (the HAR paper's eq. 10) or "both" (their sum)."""
+    har_reward: HARRewardConfig = field(default_factory=HARRewardConfig)
+    """Weights of the HAR paper's eq. (10)."""
+    measure_effort: bool = False
+    """Measure joint work, the ZMP and its stability margin every step (into ``info``; on whenever eq. 10 is used)."""
     gait: GaitConfig = field(default_factory=GaitConfig)
     """A gait clock and an imitation term (not in the case report; off by default)."""
     control_hz: float = 30.0
@@ -87,7 +100,8 @@ class EnvConfig:
     """Head start of that line (s): it leaves x = 0 at this time."""
 
     def __post_init__(self) -> None:
-        for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", FlatTerrain), ("gait", GaitConfig)):
+        for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", Terrain), ("gait", GaitConfig),
+                           ("activity", ActivityConfig), ("har_reward", HARRewardConfig)):
             if not isinstance(getattr(self, name), kind):
                 raise ValueError(f"EnvConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
         positive = ("control_hz", "physics_hz", "max_episode_seconds", "switch_period_s", "min_swing_s",
@@ -115,6 +129,10 @@ class EnvConfig:
             raise ValueError(f"EnvConfig.servo_gain must be a number > 0, got {self.servo_gain!r}")
         if self.switch_rule not in SWITCH_RULES:
             raise ValueError(f"EnvConfig.switch_rule must be one of {', '.join(SWITCH_RULES)}, got {self.switch_rule!r}")
+        if self.reward_model not in REWARD_MODELS:
+            raise ValueError(f"EnvConfig.reward_model must be one of {', '.join(REWARD_MODELS)}, got {self.reward_model!r}")
+        if not isinstance(self.measure_effort, bool):
+            raise ValueError(f"EnvConfig.measure_effort must be True or False, got {self.measure_effort!r}")
         if self.reward_leg not in ("moving", "stance"):
             raise ValueError(f"EnvConfig.reward_leg must be 'moving' or 'stance', got {self.reward_leg!r}")
         if self.first_moving_leg not in LEGS:
@@ -143,6 +161,11 @@ class EnvConfig:
         return int(round(self.physics_hz / self.control_hz))
 
     @property
+    def measures_effort(self) -> bool:
+        """Whether joint work and the ZMP are measured (asked for, or needed by the reward)."""
+        return self.measure_effort or self.reward_model != "case_report"
+
+    @property
     def max_episode_steps(self) -> int:
         """Control steps in a full episode."""
         return int(math.ceil(self.max_episode_seconds * self.control_hz - 1e-9))
@@ -160,6 +183,8 @@ def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
     names += ["l_foot_contact", "r_foot_contact", "next_drives_left", "next_drives_right", "time_remaining"]
     if config is not None and config.gait.enabled:
         names += ["clock_sin", "clock_cos"]
+    if config is not None and config.activity.one_hot:
+        names += [f"activity_{name}" for name in ACTIVITIES]
     return tuple(names)
 
 
@@ -277,7 +302,10 @@ class Exo2DEnv(gym.Env):
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
         self.biped: Optional[Biped] = None
-        self._last_terms: Dict[str, float] = {name: 0.0 for name in TERM_NAMES}
+        self._activity: Optional[str] = None
+        self._label: Optional[str] = None
+        self._measures: Dict[str, float] = {}
+        self._last_terms: Dict[str, float] = {name: 0.0 for name in self._term_names()}
 
     # -- Gymnasium API -----------------------------------------------------------------------
 
@@ -287,10 +315,26 @@ class Exo2DEnv(gym.Env):
         noise = c.reset_noise_rad
         angles = self.np_random.uniform(-noise, noise, size=6)
         angles[[1, 4]] = -np.abs(angles[[1, 4]])  # knees cannot hyperextend
+        self._activity = self._label = None
+        self._next_activity_s = math.inf
+        terrain = c.terrain
+        if c.activity.enabled:
+            first = (options or {}).get("activity")
+            if first is None and c.activity.activity == "random":
+                first = c.activity.choices[int(self.np_random.integers(len(c.activity.choices)))]
+                if c.activity.period_s > 0:
+                    self._next_activity_s = c.activity.period_s
+            first = activity_of_label(first if first is not None else c.activity.activity)
+            self._activity = self._label = first
+            terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
+        elif options and options.get("activity") is not None:
+            raise ValueError("reset(options={'activity': ...}) needs an env made with activity=ActivityConfig(activity=...)")
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -9.81)
-        c.terrain.add_to(self.space)
-        self.biped = Biped(self.space, c.body, angles, c.terrain.height_at)
+        self.course: Course = terrain.course(self.np_random)
+        self.course.add_to(self.space)
+        self.biped = Biped(self.space, c.body, angles, self.course.height_at)
+        self._required_m = -c.min_speed_mps * c.min_speed_grace_s if c.min_speed_mps is not None else 0.0
         self._x0 = self.biped.pelvis.position.x
         self._time = 0.0
         self._steps = 0
@@ -303,16 +347,15 @@ class Exo2DEnv(gym.Env):
             self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
         self._positions = self._reward_frame(self._state.joints)
         self._contacts, self._slip = self.biped.foot_contacts()
-        self._last_terms = {name: 0.0 for name in TERM_NAMES}
-        if c.gait.imitation_weight > 0:
-            self._last_terms["imitation"] = 0.0
-        if c.gait.slip_weight > 0:
-            self._last_terms["slip"] = 0.0
+        self._last_terms = {name: 0.0 for name in self._term_names()}
+        self._measures: Dict[str, float] = {}
         self._last_obs = self._observation()
         info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
                 "physics_blowup": False, "time": 0.0, "foot_contacts": self._contacts.copy(),
                 "foot_slip_speed": self._slip.copy(), "ankles": self._state.joints[:, 2].copy(),
                 "sole_heights": self._sole_heights()}
+        if c.activity.enabled:
+            info.update(activity=self._activity, activity_label=self._label)
         if self.render_mode == "human":
             self.render()
         return self._last_obs.copy(), info
@@ -337,8 +380,15 @@ class Exo2DEnv(gym.Env):
             self.biped.set_servos(rates.tolist(), (self._max_torques * mask).tolist())
         scored = moving if c.reward_leg == "moving" else 1 - moving
         hip_prev_x = float(self._positions[scored, 0, 0])
-        for _ in range(c.substeps):
-            self.space.step(self._dt)
+        impulses = None
+        if c.measures_effort:
+            impulses = np.empty((c.substeps, 6))
+            for k in range(c.substeps):
+                self.space.step(self._dt)
+                impulses[k] = self.biped.motor_impulses()
+        else:
+            for _ in range(c.substeps):
+                self.space.step(self._dt)
         self._time = (self._steps + 1) * self._control_dt
         self._steps += 1
         self._swing_time += self._control_dt
@@ -350,28 +400,45 @@ class Exo2DEnv(gym.Env):
             self._last_terms = {name: 0.0 for name in self._last_terms}
             info = self._info(moving, fell=False, blowup=True)
             return self._last_obs.copy(), 0.0, True, truncated, info
+        previous_state = self._state
         self._state = state
         self._positions = self._reward_frame(state.joints)
         self._contacts, self._slip = self.biped.foot_contacts()
-        p = self._positions.tolist()
-        leg = p[scored]
-        terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward, self._control_dt)
-        self._last_terms = terms.as_dict()
-        if c.gait.imitation_weight > 0:
-            reference = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction)
-            self._last_terms["imitation"] = r_imitation(state.joint_angles, reference, c.gait)
-        if c.gait.slip_weight > 0:
-            self._last_terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
-        reward = float(sum(self._last_terms.values()))
+        emphasis = c.activity.emphasis_of(self._activity) if self._activity is not None else None
+        speed_emphasis = emphasis.speed if emphasis is not None else 1.0
+        terms: Dict[str, float] = {}
+        if c.reward_model != "har":
+            p = self._positions.tolist()
+            leg = p[scored]
+            terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward, self._control_dt).as_dict()
+            if emphasis is not None:
+                terms["forward"] *= speed_emphasis
+            if c.gait.imitation_weight > 0:
+                reference = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction)
+                terms["imitation"] = r_imitation(state.joint_angles, reference, c.gait)
+            if c.gait.slip_weight > 0:
+                terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
+        if c.measures_effort:
+            self._measures = self._measure(previous_state, self._joint_work(impulses, previous_state.joint_velocities))
+            if c.reward_model != "case_report":
+                terms.update(har_reward_terms(
+                    self._measures["v_forward_mps"], self._measures["metabolic_w_per_kg"], self._measures["stability_cm"],
+                    c.har_reward, speed_emphasis, emphasis.stability if emphasis is not None else 1.0))
+        self._last_terms = terms
+        reward = float(sum(terms.values()))
         self._airborne_s = 0.0 if self._contacts.any() else self._airborne_s + self._control_dt
         self._update_moving_leg()
+        if self._time >= self._next_activity_s - 1e-9:
+            self._draw_next_activity()
         obs = self._observation()
         self._last_obs = obs
         pelvis_height = obs[12]
         tilt = abs(math.degrees(obs[13]))
         fell = bool(pelvis_height < c.fall_height or tilt > c.fall_tilt_deg)
         flight = c.flight_limit_s is not None and self._airborne_s >= c.flight_limit_s - 1e-9
-        too_slow = c.min_speed_mps is not None and self.distance < c.min_speed_mps * (self._time - c.min_speed_grace_s)
+        if c.min_speed_mps is not None:  # the line moves at min_speed_mps times the activity's speed emphasis
+            self._required_m += c.min_speed_mps * speed_emphasis * self._control_dt
+        too_slow = c.min_speed_mps is not None and speed_emphasis > 0 and self.distance < self._required_m
         info = self._info(moving, fell=fell, blowup=False)
         info["flight"] = bool(flight)
         info["too_slow"] = bool(too_slow)
@@ -391,12 +458,11 @@ class Exo2DEnv(gym.Env):
             from .render import BipedRenderer  # matplotlib is imported only when drawing
 
             self._renderer = BipedRenderer(human=self.render_mode == "human", fps=self.metadata["render_fps"])
-        frame = self._renderer.draw(
-            self.biped.pose(),
-            self.config.terrain,
-            terms=self._last_terms,
-            caption=f"t = {self._time:4.1f} s   distance = {self.distance:5.2f} m   moving leg: {LEGS[self._moving]}",
-        )
+        caption = f"t = {self._time:4.1f} s   distance = {self.distance:5.2f} m   moving leg: {LEGS[self._moving]}"
+        if self._activity is not None:
+            told = "" if self._label == self._activity else f" (told: {self._label})"
+            caption = f"t = {self._time:4.1f} s   {self.distance:5.2f} m   activity: {self._activity}{told}"
+        frame = self._renderer.draw(self.biped.pose(), self.course, terms=self._last_terms, caption=caption)
         return frame if self.render_mode == "rgb_array" else None
 
     def close(self) -> None:
@@ -448,12 +514,12 @@ class Exo2DEnv(gym.Env):
     def _sole_heights(self) -> np.ndarray:
         """Height of each sole's lowest point above the ground under its ankle (m)."""
         ankles = self._state.joints[:, 2]
-        ground = np.array([self.config.terrain.height_at(float(x)) for x in ankles[:, 0]])
+        ground = np.array([self.course.height_at(float(x)) for x in ankles[:, 0]])
         return self.biped.sole_heights(self._state) - ground
 
     def _reward_frame(self, world: np.ndarray) -> np.ndarray:
         """World joint positions to the reward frame (y = 0 at the standing hip height)."""
-        ground = self.config.terrain.height_at(0.5 * float(world[0, 0, 0] + world[1, 0, 0]))
+        ground = self.course.height_at(0.5 * float(world[0, 0, 0] + world[1, 0, 0]))
         return world - (0.0, ground + self.config.body.standing_hip_height)
 
     def _update_moving_leg(self) -> None:
@@ -502,6 +568,10 @@ class Exo2DEnv(gym.Env):
         if c.gait.enabled:
             angle = 2 * math.pi * self._time * c.gait.clock_hz
             obs[34:36] = (math.sin(angle), math.cos(angle))
+        if c.activity.one_hot:
+            n = len(ACTIVITIES)
+            obs[-n:] = 0.0
+            obs[len(obs) - n + ACTIVITIES.index(self._label)] = 1.0
         return np.clip(obs, self._obs_low, self._obs_high, out=obs)
 
     def _observation_bounds(self) -> spaces.Box:
@@ -513,17 +583,115 @@ class Exo2DEnv(gym.Env):
             [5.0, math.pi, c.max_body_speed, c.max_body_speed, c.max_angular_speed],
             np.full(6, 2 * math.pi),
             np.full(6, 2 * c.max_angular_speed),
-            np.ones(5 + (2 if c.gait.enabled else 0)),
+            np.ones(5 + (2 if c.gait.enabled else 0) + (len(ACTIVITIES) if c.activity.one_hot else 0)),
         ]).astype(np.float32)
         low = -high
         low[12] = -reach
         low[29:34] = 0.0
         low[34:] = -1.0
+        if c.activity.one_hot:
+            low[-len(ACTIVITIES):] = 0.0
         self._obs_low, self._obs_high = low, high
         return spaces.Box(low, high, dtype=np.float32)
 
-    def _info(self, moving: int, fell: bool, blowup: bool) -> Dict[str, Any]:
+    def _term_names(self) -> Tuple[str, ...]:
+        """Names of the reward terms this config's reward is made of."""
+        c = self.config
+        names: Tuple[str, ...] = ()
+        if c.reward_model != "har":
+            names = TERM_NAMES + (("imitation",) if c.gait.imitation_weight > 0 else ()) + (("slip",) if c.gait.slip_weight > 0 else ())
+        if c.reward_model != "case_report":
+            names += HAR_TERM_NAMES
+        return names
+
+    def _joint_work(self, impulses: np.ndarray, start_velocities: np.ndarray) -> float:
+        """Actuator work over the step (J): sum over substeps and joints of |impulse * joint speed|.
+
+        The impulses are read after every substep; the joint speeds in between
+        are interpolated linearly from the step's start to its end (reading them
+        every substep would double the cost of a step).
+        """
+        n = len(impulses)
+        fraction = (np.arange(1, n + 1) / n)[:, None]
+        speeds = start_velocities + fraction * (self._state.joint_velocities - start_velocities)
+        return float(np.abs(impulses * speeds).sum())
+
+    def _measure(self, previous, work: float) -> Dict[str, float]:
+        """Joint work, the metabolic proxy, the ZMP and its stability margin over the step just taken."""
+        c = self.config
+        dt = self._control_dt
+        b = self.biped
+        now = self._state.bodies
+        accelerations = (now[:, 3:5] - previous.bodies[:, 3:5]) / dt
+        angular_accelerations = (now[:, 5] - previous.bodies[:, 5]) / dt
+        down = [leg for leg in range(2) if self._contacts[leg] > 0]
+        spans = b.sole_spans(self._state)
+        base = support_base([tuple(spans[leg]) for leg in down])
+        soles = self.biped.sole_heights(self._state)
+        ground_y = float(min(soles[leg] for leg in down)) if down else float(soles.min())
+        zmp = zero_moment_point(b.centres_of_mass(self._state), accelerations, b.masses, b.moments,
+                                angular_accelerations, ground_y)
         return {
+            "joint_work_j": work,
+            "metabolic_w_per_kg": metabolic_proxy(work, c.body.total_mass, dt),
+            "zmp_x": zmp,
+            "support_base": base,
+            "stability_cm": stability_margin_cm(zmp, base, c.har_reward.stability_clip_cm),
+            "v_forward_mps": float(now[0, 0] - previous.bodies[0, 0]) / dt,
+        }
+
+    def _draw_next_activity(self) -> None:
+        """"random" activities: draw the next one (a different one when there is a choice)."""
+        a = self.config.activity
+        others = [name for name in a.choices if name != self._activity] or list(a.choices)
+        self.set_activity(others[int(self.np_random.integers(len(others)))])
+        self._next_activity_s += a.period_s
+
+    def set_activity(self, activity: str, label: Optional[str] = None) -> None:
+        """Change the activity now: the ground ahead, the reward emphasis, and what the policy is told.
+
+        ``activity`` is the true activity: it lays its terrain from
+        ``activity.terrain_lead_m`` ahead of the front ankle and sets the reward
+        emphasis. ``label`` is the activity the observation's one-hot shows (a
+        HAR prediction); by default the true one. Both accept HAR labels
+        ("walking", "sitting_down", ...) as well as env activities.
+        """
+        if self.biped is None:
+            raise RuntimeError("call reset() before set_activity()")
+        if not self.config.activity.enabled:
+            raise ValueError("set_activity() needs an env made with activity=ActivityConfig(activity=...)")
+        activity = activity_of_label(activity)
+        if TERRAIN_OF[activity] != self.course.kind:
+            front = float(self._state.joints[:, 2, 0].max()) + self.config.activity.terrain_lead_m
+            self.course.switch(TERRAIN_OF[activity], max(front, self.course.sections[-1].x0 + 1e-3))
+        self._activity = activity
+        self.set_label(label if label is not None else activity)
+
+    def set_label(self, label: str) -> None:
+        """Set the activity the observation's one-hot shows (a HAR prediction), leaving the true one."""
+        if not self.config.activity.enabled:
+            raise ValueError("set_label() needs an env made with activity=ActivityConfig(activity=...)")
+        self._label = activity_of_label(label)
+        if self.biped is not None and self.config.activity.one_hot:
+            self._last_obs = self._observation()
+
+    def observation(self) -> np.ndarray:
+        """The latest observation; after ``set_label`` or ``set_activity`` it already shows the new label."""
+        if self.biped is None:
+            raise RuntimeError("call reset() before observation()")
+        return self._last_obs.copy()
+
+    @property
+    def activity(self) -> Optional[str]:
+        """The true activity now (None without activities)."""
+        return self._activity
+
+    def _info(self, moving: int, fell: bool, blowup: bool) -> Dict[str, Any]:
+        extra: Dict[str, Any] = dict(self._measures)
+        if self._activity is not None:
+            extra.update(activity=self._activity, activity_label=self._label)
+        return {
+            **extra,
             "reward_terms": dict(self._last_terms),
             "moving_leg": LEGS[moving],
             "next_moving_leg": LEGS[self._moving],

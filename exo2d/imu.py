@@ -27,7 +27,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Sequence, Union
+from typing import Dict, List, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -242,3 +242,55 @@ def make_dataset(out_dir: Union[str, os.PathLike], subjects: int = 6, seed: int 
         os.replace(tmp, path)
         paths.append(path)
     return paths
+
+
+DEFAULT_SCHEDULE: Tuple[Tuple[str, float], ...] = (
+    ("walking", 8.0), ("stairs_down", 10.0), ("walking", 8.0), ("stairs_up", 8.0),
+)
+"""A 34 s walk: walk, go down stairs, walk, climb stairs ((activity, seconds) pairs)."""
+
+
+def schedule_recording(schedule: Sequence[Tuple[str, float]] = DEFAULT_SCHEDULE, subject: int = 7, seed: int = 1,
+                       rate_hz: float = 50.0):
+    """One subject doing the ``schedule``'s (activity, seconds) back to back, as an ``exo2d.har.Recording``.
+
+    The subject and seed default to one that is not in the shipped sample
+    (``make_dataset(subjects=6, seed=0)``), so a model trained on the sample
+    meets a new person.
+    """
+    from .har import Recording
+
+    if not schedule:
+        raise ValueError("the schedule must list at least one (activity, seconds) pair")
+    for activity, seconds in schedule:
+        if activity not in ACTIVITIES:
+            raise ValueError(f"unknown activity {activity!r} in the schedule: expected one of {', '.join(ACTIVITIES)}")
+        if not seconds > 0:
+            raise ValueError(f"each schedule entry needs seconds > 0, got {seconds!r} for {activity}")
+    rng = np.random.default_rng(seed)
+    person = make_subject(subject, rng)
+    signals, activities = [], []
+    for activity, seconds in schedule:
+        data = synthesize(activity, person, seconds, rate_hz, seed=int(rng.integers(2**31)))
+        signals.append(np.round(data, 4))
+        activities += [activity] * len(data)
+    signals = np.concatenate(signals)
+    times = np.round(np.arange(len(signals)) / rate_hz, 3)
+    return Recording(f"<schedule of {person.name}>", signals, np.full(len(signals), person.name, dtype=object), times,
+                     np.array(activities, dtype=object))
+
+
+def make_schedule(path: Union[str, os.PathLike], schedule: Sequence[Tuple[str, float]] = DEFAULT_SCHEDULE,
+                  subject: int = 7, seed: int = 1, rate_hz: float = 50.0) -> Path:
+    """Write ``schedule_recording(...)`` as a CSV (columns as in ``make_dataset``), for ``exo2d har-walk``."""
+    recording = schedule_recording(schedule, subject, seed, rate_hz)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time", "subject", "activity", *CHANNELS])
+        for time, name, activity, row in zip(recording.times, recording.subjects, recording.activities, recording.signals):
+            writer.writerow([f"{time:.3f}", name, activity, *(f"{v:.4f}" for v in row)])
+    os.replace(tmp, path)
+    return path

@@ -20,7 +20,7 @@ from .env import EnvConfig, Exo2DEnv, observation_names
 from .errors import Exo2DError
 from .presets import env_config_from_dict
 
-BUNDLED = ("walk", "case-report")
+BUNDLED = ("walk", "case-report", "har-walk", "terrains")
 """Policies shipped with exo2d, by name."""
 
 MODEL_FILE = "policy.zip"
@@ -31,6 +31,11 @@ PRESET_FILE = "preset.json"
 def bundled_dir(name: str) -> Path:
     """The folder of the bundled policy ``name`` (a package folder, so ``-`` becomes ``_``)."""
     return Path(__file__).resolve().parent / "data" / "policies" / name.replace("-", "_")
+
+
+def bundled_har_model() -> Path:
+    """The shipped HAR model: an RBF SVM trained on the shipped sample ('exo2d har train sample --split subject')."""
+    return Path(__file__).resolve().parent / "data" / "har_model.joblib"
 
 
 def resolve(model: Union[str, Path]) -> Path:

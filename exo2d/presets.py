@@ -9,14 +9,16 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Dict, Tuple
+from typing import Any, Dict, Optional, Tuple
 
+from .activity import ActivityConfig, Emphasis
 from .body import BodyConfig
 from .env import EnvConfig
 from .errors import Exo2DError
+from .har_reward import HARRewardConfig
 from .reward import RewardConfig
 from .shaping import GaitConfig
-from .terrain import FlatTerrain
+from .terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -92,6 +94,8 @@ class Preset:
     """Distance in one evaluation episode that counts as walking (benchmarks/learning.py)."""
     changes: Tuple[Change, ...] = ()
     """Every way ``env`` departs from the case report, with its reason."""
+    init_from: Optional[str] = None
+    """Start from this trained policy's weights (a bundled name or a training folder) instead of random ones."""
 
     def env_config(self, **overrides: Any) -> EnvConfig:
         """The ``EnvConfig`` of this preset (with ``overrides`` on top)."""
@@ -101,10 +105,14 @@ class Preset:
 def env_config_from_dict(values: Dict[str, Any]) -> EnvConfig:
     """An ``EnvConfig`` from plain values (as saved in JSON): nested dicts become their configs."""
     values = dict(values)
-    nested = {"body": BodyConfig, "reward": RewardConfig, "terrain": FlatTerrain, "gait": GaitConfig}
+    nested = {"body": BodyConfig, "reward": RewardConfig, "terrain": Terrain, "gait": GaitConfig,
+              "activity": ActivityConfig, "har_reward": HARRewardConfig}
     for name, kind in nested.items():
         if isinstance(values.get(name), dict):
             sub = {k: tuple(v) if isinstance(v, list) else v for k, v in values[name].items()}
+            if name == "activity" and "emphasis" in sub:
+                sub["emphasis"] = tuple((activity, e if isinstance(e, Emphasis) else Emphasis(**e))
+                                        for activity, e in sub["emphasis"])
             values[name] = kind(**sub)
     for name, value in list(values.items()):
         if isinstance(value, list):
@@ -189,7 +197,51 @@ QUICK = dataclasses.replace(
     checkpoints=4,
 )
 
-PRESETS: Dict[str, Preset] = {p.name: p for p in (CASE_REPORT, WALK, QUICK)}
+HAR_WALK_CHANGES: Tuple[Change, ...] = WALK_CHANGES + (
+    Change("each episode walks on a random sequence of terrains (flat, stairs up, stairs down, a 5 degree slope), "
+           "a new one every 6 s, and the activity is in the observation as a one-hot",
+           "the HAR paper passes the HAR labels as additional input to the RL state space (2.2) and tests "
+           "stairs and slopes (3.2); a policy trained on flat ground falls on the first 5 cm stair"),
+    Change("the HAR paper's eq. (10) is added to the reward (w = 1.0, 0.5, 0.8; the ZMP margin clipped at 3 cm), "
+           "its speed and stability terms, R_forward and the 0.5 m/s line scaled by the activity's emphasis "
+           "(walk: speed 1, stability 0.5; stairs: speed 0.6, stability 1)",
+           "the paper adjusts the reward by the detected activity: stability for stairs, speed for walking. With "
+           "stability 2 on stairs and the margin clipped at 5 cm (+8 a step in double support), a first run "
+           "learned to rock with one foot on the first stair until the speed line ended the episode; with these "
+           "values the policies still stop at the first stair up, so that term is not the only reason"),
+    Change("each episode's stairs are between 1 and 5 cm high (uniform; evaluation uses 5 cm)",
+           "with 5 cm stairs from the start, after 550k steps both policies stopped at the first stair up and fell "
+           "on the first one down, though they managed 2 cm stairs; with the curriculum they walk down (10-30 % "
+           "falls in exo2d compare) but still stop at the first stair up"),
+    Change("training starts from the bundled walk policy (fine-tuning; the one-hot's weights start at zero)",
+           "from random weights, a first har-walk run still fell in 92 % of its episodes after 300k steps "
+           "(mean episode 1.2 s; the label-free run: 20 %, 4.4 s)"),
+)
+
+HAR_WALK = Preset(
+    name="har-walk",
+    description="walk on stairs, slopes and flat ground, told the activity (the HAR label) in the observation.",
+    env={**WALK_ENV, "activity": {"activity": "random", "in_observation": True}, "reward_model": "both",
+         "terrain": {"step_rise_range_m": (0.01, 0.05)}},
+    ppo=PPOConfig(),
+    total_timesteps=1_200_000,
+    checkpoints=6,
+    changes=HAR_WALK_CHANGES,
+    init_from="walk",
+)
+
+TERRAINS = dataclasses.replace(
+    HAR_WALK,
+    name="terrains",
+    description="har-walk without the activity in the observation: the label-free policy of the HAR comparison.",
+    env={**HAR_WALK.env, "activity": {"activity": "random", "in_observation": False}},
+    changes=HAR_WALK_CHANGES[:len(WALK_CHANGES)] + (
+        Change("the same terrains and reward as har-walk, but the activity is not in the observation",
+               "the 'RL without HAR' controller of the HAR paper's Table 4"),
+    ) + HAR_WALK_CHANGES[len(WALK_CHANGES) + 1:],
+)
+
+PRESETS: Dict[str, Preset] = {p.name: p for p in (CASE_REPORT, WALK, QUICK, HAR_WALK, TERRAINS)}
 """Every preset by name."""
 
 

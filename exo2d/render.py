@@ -25,7 +25,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from .body import Pose
 from .reward import RewardTerms
-from .terrain import FlatTerrain
+from .terrain import Course, Terrain
 
 HIP_COLOR = "tab:blue"
 """Hip joints (case report Figure 1)."""
@@ -97,7 +97,7 @@ class BipedRenderer:
             self._window = (window, window_ax.imshow(np.zeros((self.height, self.width, 3), np.uint8)))
             plt.show(block=False)
 
-    def draw(self, pose: Pose, terrain: FlatTerrain, terms: Optional[Mapping[str, float]] = None, caption: str = "") -> np.ndarray:
+    def draw(self, pose: Pose, terrain: Union[Course, Terrain], terms: Optional[Mapping[str, float]] = None, caption: str = "") -> np.ndarray:
         """Draw one frame and return it as an (height, width, 3) uint8 array.
 
         ``terms`` (a ``RewardTerms`` or a dict of terms) fills the reward overlay,

@@ -90,6 +90,19 @@ class RewardConfig:
             if getattr(self, name) <= 0:
                 raise ValueError(f"RewardConfig.{name} must be > 0, got {getattr(self, name)!r}")
 
+    def for_legs(self, thigh_length: float, shank_length: float) -> "RewardConfig":
+        """These constants with the height targets of another body: k* = -thigh, f* = -(thigh + shank).
+
+        The paper's k* = -0.4 and f* = GROUND_POS = -0.8 are the knee and ankle
+        heights of a straight leg with 0.4 m segments, below the hip; a body with
+        other segments needs its own (``exo2d.body.BodyConfig`` holds them).
+        """
+        from dataclasses import replace
+
+        if not (thigh_length > 0 and shank_length > 0):
+            raise ValueError(f"segment lengths must be > 0, got {thigh_length!r} and {shank_length!r}")
+        return replace(self, knee_target=-float(thigh_length), foot_target=-float(thigh_length + shank_length))
+
 
 TERM_NAMES = ("hip", "knee", "foot", "forward", "posture", "inclination")
 

@@ -20,6 +20,8 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
+from .errors import check_numbers
+
 
 @dataclass(frozen=True)
 class GaitConfig:
@@ -37,10 +39,7 @@ class GaitConfig:
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
 
     def __post_init__(self) -> None:
-        for name in ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"GaitConfig.{name} must be a finite number >= 0, got {value!r}")
+        check_numbers(self, ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight"))
         if not 0.3 <= self.stance_fraction <= 0.8:
             raise ValueError(f"GaitConfig.stance_fraction must be in [0.3, 0.8], got {self.stance_fraction!r}")
         if self.imitation_weight > 0 and self.clock_hz <= 0:

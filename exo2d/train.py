@@ -33,6 +33,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
+from .body import BodyConfig
 from .env import EnvConfig, Exo2DEnv, observation_names
 from .errors import Exo2DError
 from .presets import Preset, PPOConfig, env_config_from_dict, env_config_to_dict, get_preset
@@ -203,10 +204,57 @@ def _frozen(normalizer: VecNormalize) -> VecNormalize:
     return copy
 
 
+def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env_names: List[str]) -> None:
+    """Copy a trained policy's weights and observation statistics into a new ``model`` (fine-tuning).
+
+    The source's observation entries must all be in ``env_names`` (the new env
+    may add entries, such as the activity one-hot); the first layer's weights
+    of added entries start at zero, so the new model starts out acting exactly
+    like the source. Added entries get mean 0.25 and variance 0.19 (a one-hot
+    over four activities) in the observation statistics.
+    """
+    from .policies import load_policy
+
+    trained = load_policy(source)
+    source_names = list(trained.info["observation_names"])
+    missing = [name for name in source_names if name not in env_names]
+    if missing:
+        raise Exo2DError(f"{source}: cannot start from this policy: this env has no {', '.join(missing)} in its observation")
+    index = [env_names.index(name) for name in source_names]
+    target = model.policy.state_dict()
+    for key, value in trained.model.policy.state_dict().items():
+        if key not in target:
+            raise Exo2DError(f"{source}: cannot start from this policy: its network has {key}, this one does not")
+        if value.shape == target[key].shape and (value.ndim != 2 or value.shape[1] != len(source_names) or index == list(range(len(index)))):
+            target[key] = value.clone()
+        elif value.ndim == 2 and value.shape[1] == len(source_names) and target[key].shape == (value.shape[0], len(env_names)):
+            widened = torch.zeros_like(target[key])
+            widened[:, index] = value
+            target[key] = widened
+        else:
+            raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
+                             f"{tuple(target[key].shape)} here (another net_arch?)")
+    model.policy.load_state_dict(target)
+    if trained.normalizer is not None:
+        rms = normalizer.obs_rms
+        rms.mean[:] = 0.25
+        rms.var[:] = 0.19
+        rms.mean[index] = trained.normalizer.obs_rms.mean
+        rms.var[index] = trained.normalizer.obs_rms.var
+        rms.count = trained.normalizer.obs_rms.count
+
+
 def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optional[int] = None, seed: int = 0,
           n_envs: Optional[int] = None, resume: bool = False, progress_bar: bool = True,
-          gif_seconds: float = 6.0, checkpoints: Optional[int] = None) -> TrainResult:
-    """Train ``preset`` for ``steps`` env steps (the preset's budget by default) into folder ``out``."""
+          gif_seconds: float = 6.0, checkpoints: Optional[int] = None, init_from: Optional[str] = None,
+          body: Optional[BodyConfig] = None) -> TrainResult:
+    """Train ``preset`` for ``steps`` env steps (the preset's budget by default) into folder ``out``.
+
+    ``init_from`` (a training folder or bundled policy; default: the preset's
+    ``init_from``) starts from that policy's weights instead of random ones.
+    ``body`` trains another body (e.g. ``BodyConfig.for_person(1.50, 50)``), with
+    the reward's knee and foot targets moved to its legs (``RewardConfig.for_legs``).
+    """
     preset = get_preset(preset) if isinstance(preset, str) else preset
     folder = Path(out)
     total = int(steps if steps is not None else preset.total_timesteps)
@@ -214,8 +262,12 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         raise Exo2DError(f"steps must be >= 1, got {total}")
     ppo_config = preset.ppo if n_envs is None else replace(preset.ppo, n_envs=n_envs)
     env_config = preset.env_config()
+    if body is not None:
+        env_config = replace(env_config, body=body, reward=env_config.reward.for_legs(body.thigh_length, body.shank_length))
     torch.set_num_threads(1)  # small networks: one thread is fastest and reproducible
     if resume:
+        if body is not None:
+            raise Exo2DError("a resumed run keeps the body it was trained with: leave out the body (--height, --mass)")
         if not (folder / MODEL_FILE).is_file():
             raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE})")
         info = json.loads((folder / PRESET_FILE).read_text())
@@ -237,6 +289,7 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         "total_timesteps": total,
         "control_hz": env_config.control_hz,
         "observation_names": list(observation_names(env_config)),
+        "init_from": init_from if init_from is not None else preset.init_from,
     }
     vec = make_vec_env(env_config, ppo_config, seed)
     try:
@@ -257,6 +310,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
                 max_grad_norm=ppo_config.max_grad_norm, seed=seed, device="cpu", verbose=0,
                 policy_kwargs={"net_arch": list(ppo_config.net_arch), "log_std_init": ppo_config.log_std_init},
             )
+            if preset_info["init_from"]:
+                warm_start(model, vec, preset_info["init_from"], preset_info["observation_names"])
             done_before = 0
             start_wall = 0.0
         _write_json(folder / PRESET_FILE, preset_info)

@@ -4,6 +4,7 @@ Run from the repository root after training, e.g.::
 
     exo2d train --preset walk --seed 0 --out runs/walk
     python scripts/bundle_policy.py runs/walk walk
+    python scripts/bundle_policy.py - walk --refresh     # re-measure a bundle after the gait measures change
 
 The bundle holds policy.zip, vecnormalize.pkl and preset.json (the env and PPO settings), and
 evaluation.json: what ``exo2d evaluate`` measured on it (5 episodes, seed 0).
@@ -23,16 +24,19 @@ from exo2d.policies import BUNDLED, MODEL_FILE, NORMALIZE_FILE, PRESET_FILE, bun
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run", type=Path, help="training folder")
+    parser.add_argument("run", type=Path, help="training folder ('-' with --refresh: the bundle as it is)")
     parser.add_argument("name", choices=BUNDLED)
+    parser.add_argument("--refresh", action="store_true",
+                        help="only re-measure the bundled policy (after a change to the gait measures)")
     args = parser.parse_args()
 
-    policy = load_policy(args.run)
-    result = gait.evaluate(policy, policy.make_env(), episodes=5, seed=0)
     target = bundled_dir(args.name)
-    target.mkdir(parents=True, exist_ok=True)
-    for name in (MODEL_FILE, NORMALIZE_FILE, PRESET_FILE):
-        shutil.copyfile(args.run / name, target / name)
+    policy = load_policy(target if args.refresh else args.run)
+    result = gait.evaluate(policy, policy.make_env(), episodes=5, seed=0)
+    if not args.refresh:
+        target.mkdir(parents=True, exist_ok=True)
+        for name in (MODEL_FILE, NORMALIZE_FILE, PRESET_FILE):
+            shutil.copyfile(args.run / name, target / name)
     info = json.loads((target / PRESET_FILE).read_text())
     from exo2d.presets import get_preset
 

@@ -48,7 +48,7 @@ def test_unknown_policy_is_a_one_line_error(tmp_path):
     result = run("render", "dance", "--out", str(tmp_path / "x.gif"))
     assert result.returncode == 2
     assert result.stderr.strip() == ("exo2d: error: unknown policy 'dance': expected a training folder, "
-                                     "a bundled policy (walk, case-report), random or zero")
+                                     "a bundled policy (walk, case-report, har-walk, terrains), random or zero")
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "x.gif").exists()
 

@@ -1,4 +1,8 @@
-"""Every Python code block in the README and the docs runs, so the docs cannot rot."""
+"""Every Python code block in the README and the docs runs, so the docs cannot rot.
+
+The blocks of one page run in order in one namespace, like a notebook, in a
+temporary folder (so files a tutorial writes land there).
+"""
 
 import re
 from pathlib import Path
@@ -7,15 +11,43 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
-BLOCKS = [(page, i, code) for page in PAGES
-          for i, code in enumerate(re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S))]
 
 
-@pytest.mark.parametrize("page, index, code", BLOCKS, ids=[f"{p.relative_to(ROOT)}-{i}" for p, i, _ in BLOCKS])
-def test_code_block_runs(page, index, code, tmp_path, monkeypatch):
+def blocks(page: Path):
+    return re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)
+
+
+PAGES_WITH_CODE = [page for page in PAGES if blocks(page)]
+
+
+@pytest.mark.parametrize("page", PAGES_WITH_CODE, ids=[str(p.relative_to(ROOT)) for p in PAGES_WITH_CODE])
+def test_code_blocks_run(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, f"{page.name}[{index}]", "exec"), {"__name__": "__docs__"})
+    namespace = {"__name__": "__docs__"}
+    for i, code in enumerate(blocks(page)):
+        exec(compile(code, f"{page.name}[{i}]", "exec"), namespace)
 
 
-def test_there_are_code_blocks_to_run():
-    assert len(BLOCKS) >= 3
+def test_every_tutorial_has_code_to_run():
+    tutorials = sorted((ROOT / "docs" / "tutorials").glob("*.md"))
+    assert len(tutorials) == 6
+    assert all(blocks(page) for page in tutorials)
+
+
+def test_every_image_the_docs_show_exists():
+    for page in PAGES:
+        for target in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page.read_text()):
+            assert (page.parent / target).is_file(), f"{page.relative_to(ROOT)} shows {target}, which is missing"
+
+
+def test_the_site_builds_strictly(tmp_path):
+    """`mkdocs build --strict` (the docs extra): no broken links, no page missing from the nav."""
+    import importlib.util
+    import subprocess
+    import sys
+
+    if importlib.util.find_spec("mkdocs") is None or importlib.util.find_spec("material") is None:
+        pytest.skip("mkdocs and its material theme are not installed (pip install '.[docs]')")
+    result = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+                            cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr

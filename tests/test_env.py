@@ -361,3 +361,15 @@ def test_position_mode_tracks_joint_angle_targets():
     assert [m.max_force for m in env.biped.motors] == pytest.approx(env.config.body.max_torques)
     with pytest.raises(ValueError, match="action_mode"):
         Exo2DEnv(action_mode="velocity")
+
+
+def test_a_body_for_another_person_scales_lengths_and_masses_not_motors():
+    from exo2d.body import BodyConfig
+
+    assert BodyConfig.for_person(1.63, 65) == BodyConfig()
+    small = BodyConfig.for_person(1.63 / 2, 65 / 2)
+    assert small.thigh_length == pytest.approx(0.2) and small.pelvis_mass == pytest.approx(7.5)
+    assert small.max_knee_torque == BodyConfig().max_knee_torque
+    assert BodyConfig.for_person(1.5, 50, max_knee_torque=100.0).max_knee_torque == 100.0
+    with pytest.raises(ValueError, match="height_m"):
+        BodyConfig.for_person(0, 50)

@@ -333,3 +333,13 @@ def test_cli_errors_are_one_line(tmp_path):
     assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
     result = run("predict", str(tmp_path / "nothing.joblib"), str(path))
     assert result.returncode == 2 and "no such model file" in result.stderr
+
+
+def test_the_shipped_schedule_is_what_make_schedule_writes(tmp_path):
+    from pathlib import Path
+
+    import exo2d
+    from exo2d.imu import make_schedule
+
+    shipped = Path(exo2d.__file__).resolve().parent / "data" / "har_schedule.csv"
+    assert make_schedule(tmp_path / "s.csv").read_bytes() == shipped.read_bytes()

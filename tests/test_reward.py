@@ -129,3 +129,12 @@ def test_custom_constants_change_the_terms():
 def test_invalid_constants_are_refused_by_name(kwargs, message):
     with pytest.raises(ValueError, match=message):
         RewardConfig(**kwargs)
+
+
+def test_the_height_targets_follow_other_legs():
+    from exo2d.reward import RewardConfig, r_foot, r_knee
+
+    config = RewardConfig().for_legs(0.35, 0.38)
+    assert config.knee_target == -0.35 and config.foot_target == pytest.approx(-0.73)
+    assert r_knee(-0.35, config) == config.c_knee and r_foot(-0.73, 0.0, config) == config.c_foot
+    assert RewardConfig().for_legs(0.4, 0.4) == RewardConfig()

@@ -175,3 +175,51 @@ def test_the_walk_preset_trains_end_to_end(tmp_path):
     assert policy.env_config.action_mode == "residual" and policy.env_config.gait.clock_hz == 0.9
     assert policy.make_env().observation_space.shape == (36,)
     assert {c["what"] for c in policy.info["changes"]} == {c.what for c in get_preset("walk").changes}
+
+
+def test_a_warm_start_acts_like_its_source_whatever_the_added_entries_say():
+    """init_from: the walk policy's weights in a net that also sees the activity one-hot."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exo2d.env import observation_names
+    from exo2d.train import make_vec_env, warm_start
+
+    config = get_preset("har-walk").env_config()
+    vec = VecNormalize(make_vec_env(config, TINY, seed=0))
+    model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0)
+    names = list(observation_names(config))
+    warm_start(model, vec, "walk", names)
+    source = load_policy("walk")
+    assert names[:-5] == list(source.info["observation_names"])
+    obs, _ = source.make_env().reset(seed=0)
+    expected = source(obs)
+    for one_hot in np.eye(5):
+        full = np.concatenate([obs, one_hot]).astype(np.float32)
+        action, _ = model.predict(vec.normalize_obs(full), deterministic=True)
+        assert np.allclose(action, expected, atol=1e-5)
+    vec.close()
+
+
+def test_a_warm_start_from_a_policy_that_saw_more_is_refused(tmp_path):
+    # the walk policy's observation has a gait clock, which the case-report env does not
+    with pytest.raises(Exo2DError, match="cannot start from this policy.*clock_sin"):
+        train(tiny(), tmp_path / "x", steps=512, seed=0, progress_bar=False, init_from="walk")
+
+
+def test_training_another_body_saves_it_with_the_moved_reward_targets(tmp_path):
+    from exo2d.body import BodyConfig
+
+    small = BodyConfig.for_person(1.45, 45)
+    folder = tmp_path / "small"
+    result = run_cli("train", "--preset", "case-report", "--steps", "512", "--n-envs", "2", "--height", "1.45",
+                     "--mass", "45", "--out", str(folder), "--no-progress")
+    assert result.returncode == 0, result.stderr
+    policy = load_policy(folder)
+    assert policy.env_config.body == small
+    assert policy.env_config.reward.foot_target == pytest.approx(-(small.thigh_length + small.shank_length))
+    assert policy.env_config.reward.knee_target == pytest.approx(-small.thigh_length)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=600)

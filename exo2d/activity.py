@@ -1,0 +1,126 @@
+"""Activities the walker can be asked to do, the ground each one needs, and the reward emphasis of each.
+
+The HAR paper (2.2, 3.2) passes the recognised activity "as additional input to
+the RL state space" and adjusts the reward by it ("stability emphasis for
+climbing stairs, speed emphasis for normal walking"). Here an activity picks:
+
+- the terrain (``TERRAIN_OF``): walking and standing on level ground, stairs
+  up, stairs down, a 5 degree slope;
+- an ``Emphasis``: how much speed and how much stability the reward asks for.
+
+Sitting down and standing up (the HAR data's chair activities) map to
+"stand": the 2D biped has no chair, so the task is to keep balance with no
+progress expected.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, Tuple
+
+from .errors import check_numbers
+
+ACTIVITIES = ("walk", "stairs_up", "stairs_down", "slope", "stand")
+"""The env's activities, in the order of the observation's one-hot."""
+
+TERRAIN_OF: Dict[str, str] = {
+    "walk": "flat",
+    "stairs_up": "stairs_up",
+    "stairs_down": "stairs_down",
+    "slope": "slope",
+    "stand": "flat",
+}
+"""The terrain kind (``exo2d.terrain.TERRAIN_KINDS``) each activity is done on."""
+
+HAR_LABEL_TO_ACTIVITY: Dict[str, str] = {
+    "walking": "walk",
+    "stairs_up": "stairs_up",
+    "stairs_down": "stairs_down",
+    "sitting_down": "stand",
+    "standing_up": "stand",
+}
+"""The HAR classifier's labels (``exo2d.har.ACTIVITIES``) as env activities."""
+
+
+def activity_of_label(label: str) -> str:
+    """The env activity of a HAR label (env activity names are accepted as they are)."""
+    if label in ACTIVITIES:
+        return label
+    try:
+        return HAR_LABEL_TO_ACTIVITY[label]
+    except KeyError:
+        known = sorted(set(ACTIVITIES) | set(HAR_LABEL_TO_ACTIVITY))
+        raise ValueError(f"unknown activity {label!r}: expected one of {', '.join(known)}") from None
+
+
+@dataclass(frozen=True)
+class Emphasis:
+    """What the reward asks for in one activity."""
+
+    speed: float = 1.0
+    """Multiplies every forward-speed reward term, and the speed below which the episode ends (min_speed_mps)."""
+    stability: float = 1.0
+    """Multiplies the stability term of the HAR reward (w3 * S_stability)."""
+
+    def __post_init__(self) -> None:
+        check_numbers(self, ("speed", "stability"))
+
+
+def _default_emphasis() -> Tuple[Tuple[str, Emphasis], ...]:
+    return (
+        ("walk", Emphasis(speed=1.0, stability=0.5)),
+        ("stairs_up", Emphasis(speed=0.6, stability=1.0)),
+        ("stairs_down", Emphasis(speed=0.6, stability=1.0)),
+        ("slope", Emphasis(speed=0.8, stability=0.75)),
+        ("stand", Emphasis(speed=0.0, stability=1.0)),
+    )
+
+
+@dataclass(frozen=True)
+class ActivityConfig:
+    """Which activity an episode asks for, whether the policy is told, and the reward emphasis of each.
+
+    ``activity`` None (the default) leaves the env as the case report has it:
+    flat ground, no activity in the observation. A name from ``ACTIVITIES``
+    fixes it; "random" draws one at reset and a new one every ``period_s``
+    from ``choices`` (for training policies that adapt to changes).
+    """
+
+    activity: str | None = None
+    """None, one of ``ACTIVITIES``, or "random"."""
+    in_observation: bool = True
+    """Append the activity as a one-hot to the observation (the HAR paper's "HAR labels as input")."""
+    choices: Tuple[str, ...] = ("walk", "stairs_up", "stairs_down", "slope")
+    """Activities "random" draws from."""
+    period_s: float = 6.0
+    """"random": seconds between activity changes (0: one activity per episode)."""
+    terrain_lead_m: float = 0.3
+    """An activity change lays its ground this far ahead of the front ankle (m)."""
+    emphasis: Tuple[Tuple[str, Emphasis], ...] = field(default_factory=_default_emphasis)
+    """(activity, Emphasis) pairs: stability for stairs, speed for walking (HAR paper 2.2)."""
+
+    def __post_init__(self) -> None:
+        if self.activity is not None and self.activity != "random" and self.activity not in ACTIVITIES:
+            raise ValueError(f"ActivityConfig.activity must be None, 'random' or one of {', '.join(ACTIVITIES)}, got {self.activity!r}")
+        if not isinstance(self.in_observation, bool):
+            raise ValueError(f"ActivityConfig.in_observation must be True or False, got {self.in_observation!r}")
+        if not (isinstance(self.choices, (tuple, list)) and self.choices and set(self.choices) <= set(ACTIVITIES)):
+            raise ValueError(f"ActivityConfig.choices must name activities among {', '.join(ACTIVITIES)}, got {self.choices!r}")
+        check_numbers(self, ("period_s", "terrain_lead_m"))
+        names = [name for name, _ in self.emphasis]
+        if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
+            raise ValueError(f"ActivityConfig.emphasis must give one Emphasis for each of {', '.join(ACTIVITIES)}, got {self.emphasis!r}")
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the env has activities at all."""
+        return self.activity is not None
+
+    @property
+    def one_hot(self) -> bool:
+        """Whether the observation carries the activity one-hot."""
+        return self.enabled and self.in_observation
+
+    def emphasis_of(self, activity: str) -> Emphasis:
+        """The ``Emphasis`` of ``activity``."""
+        return dict(self.emphasis)[activity]

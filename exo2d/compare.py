@@ -1,0 +1,267 @@
+"""The HAR paper's comparison (Tables 3-4): a PD baseline, RL without HAR labels, RL with HAR labels, per activity.
+
+Every controller walks ``episodes`` episodes of ``seconds`` on each activity's
+terrain, starting at rest, with only falls ending an episode (no speed line, no
+flight limit: those are training devices). Measured per episode, from the env's
+``info`` (``exo2d.har_reward``): speed (distance / time), the metabolic proxy
+(mean actuator power per kg, J/kg each second), the ZMP stability margin
+(mean over the steps with a foot down, cm) and whether it fell.
+
+- ``pd``: ``exo2d.baseline.PDWalker``, the same commands on every terrain;
+- ``rl``: a policy trained on the terrains without the activity (default: bundled ``terrains``);
+- ``har-rl``: a policy trained with the activity one-hot (default: bundled ``har-walk``),
+  told what a HAR model recognises in a synthetic IMU recording of the activity,
+  streamed in step with the walk (``exo2d.har_loop``): until the first window is
+  complete (2.56 s) it is told "walk". The HAR data have no slope class, so on
+  the slope it is told the true activity.
+
+Adaptation time (paper 3.3): each controller walks ``adaptation_schedule`` (flat
+walking, then stairs up); it is the time from the change until the 1 s moving
+means of speed and stability margin enter, and stay in, a band around their
+means over the last 3 s (``settle_speed_mps``, ``settle_stability_cm``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .activity import ActivityConfig
+from .errors import Exo2DError
+
+CONTROLLERS = ("pd", "rl", "har-rl")
+"""The three controllers of the comparison."""
+COMPARE_ACTIVITIES = ("walk", "stairs_up", "stairs_down", "slope")
+"""The activities of the comparison (the HAR paper's 3.2)."""
+HAR_LABEL = {"walk": "walking", "stairs_up": "stairs_up", "stairs_down": "stairs_down"}
+"""The HAR data's label for each activity it has."""
+
+
+@dataclass(frozen=True)
+class CompareConfig:
+    """How the comparison is run."""
+
+    episodes: int = 3
+    """Episodes per controller and activity."""
+    seconds: float = 10.0
+    """Length of each episode (s)."""
+    seed: int = 1000
+    """Env seed of the first episode (episode k uses seed + k), and of the IMU recordings."""
+    adaptation_schedule: Tuple[Tuple[str, float], ...] = (("walking", 8.0), ("stairs_up", 12.0))
+    """(HAR label, seconds) of the adaptation test."""
+    settle_window_s: float = 1.0
+    """Moving-mean window of the settling test (s)."""
+    settle_speed_mps: float = 0.1
+    """Band around the final speed that counts as settled (m/s)."""
+    settle_stability_cm: float = 1.0
+    """Band around the final stability margin that counts as settled (cm)."""
+    final_s: float = 3.0
+    """The final level is the mean over the last this many seconds (s)."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.episodes, bool) or not (isinstance(self.episodes, int) and self.episodes >= 1):
+            raise Exo2DError(f"episodes must be a whole number >= 1, got {self.episodes!r}")
+        if not (isinstance(self.seconds, (int, float)) and math.isfinite(self.seconds) and self.seconds > 0):
+            raise Exo2DError(f"seconds must be a number > 0, got {self.seconds!r}")
+
+
+@dataclass
+class Controller:
+    """A policy and the env it runs in."""
+
+    name: str
+    policy: Callable[[np.ndarray], np.ndarray]
+    env_values: Dict[str, Any]
+    """``EnvConfig`` values (as in a preset) of the env it runs in."""
+    told: bool
+    """Whether the observation carries the activity one-hot."""
+
+
+def _evaluation_values(values: Dict[str, Any], activity: str, told: bool, seconds: float) -> Dict[str, Any]:
+    """The env a controller is compared in: its own settings, one activity, the full-height stairs, only falls end it."""
+    terrain = values.get("terrain", {})
+    terrain = dataclasses.asdict(terrain) if dataclasses.is_dataclass(terrain) else dict(terrain)
+    terrain["step_rise_range_m"] = None  # a training curriculum; the comparison uses Terrain.step_rise_m
+    return {**values, "terrain": terrain, "activity": ActivityConfig(activity=activity, in_observation=told),
+            "measure_effort": True, "min_speed_mps": None, "flight_limit_s": None, "max_episode_seconds": seconds}
+
+
+def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk") -> List[Controller]:
+    """The PD baseline and the two trained policies (names of bundled policies, or training folders)."""
+    from .baseline import PDConfig, PDWalker, pd_env_options
+    from .env import observation_names
+    from .policies import load_policy
+    from .presets import env_config_from_dict, env_config_to_dict
+
+    pd_values = pd_env_options()
+    names = observation_names(env_config_from_dict(_evaluation_values(pd_values, "walk", False, 10.0)))
+    controllers = [Controller("pd", PDWalker(names, 30.0, PDConfig()), pd_values, told=False)]
+    for name, model, told in (("rl", rl_model, False), ("har-rl", har_rl_model, True)):
+        policy = load_policy(model)
+        if policy.env_config.activity.one_hot != told:
+            want = "with" if told else "without"
+            raise Exo2DError(f"{model}: the '{name}' controller needs a policy trained {want} the activity in its observation")
+        values = {k: v for k, v in env_config_to_dict(policy.env_config).items() if k != "activity"}
+        controllers.append(Controller(name, policy, values, told=told))
+    return controllers
+
+
+def _run(controller: Controller, activity: str, seconds: float, seed: int, recording=None, har_model=None,
+         labels: str = "none") -> Tuple[List[Dict[str, Any]], list]:
+    """One episode: the infos of every step, and the HAR windows classified (``LabelEvent``s)."""
+    from .env import Exo2DEnv
+    from .har_loop import HARInTheLoop
+    from .presets import env_config_from_dict
+
+    env: Any = Exo2DEnv(config=env_config_from_dict(_evaluation_values(controller.env_values, activity, controller.told, seconds)))
+    if recording is not None:
+        env = HARInTheLoop(env, recording, har_model, labels=labels)
+    obs, _ = env.reset(seed=seed)
+    infos = []
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(controller.policy(obs))
+        infos.append(info)
+        done = terminated or truncated
+    return infos, list(getattr(env, "events", []))
+
+
+def _episode_metrics(infos: Sequence[Dict[str, Any]]) -> Dict[str, float]:
+    last = infos[-1]
+    down = [i["stability_cm"] for i in infos if np.any(np.asarray(i["foot_contacts"]) > 0)]
+    return {
+        "speed_mps": last["distance"] / last["time"],
+        "metabolic_j_per_kg": float(np.mean([i["metabolic_w_per_kg"] for i in infos])),
+        "stability_cm": float(np.mean(down)) if down else math.nan,
+        "fell": bool(last["fell"] or last["physics_blowup"]),
+        "distance_m": float(last["distance"]),
+        "time_s": float(last["time"]),
+    }
+
+
+def settle_time(times: np.ndarray, speed: np.ndarray, stability: np.ndarray, change_s: float,
+                config: CompareConfig = CompareConfig(), dt: float = 1.0 / 30.0) -> float:
+    """Seconds from ``change_s`` until the moving means of speed and stability stay within their bands.
+
+    NaN ("never") when they do not settle before the final ``final_s`` seconds
+    the bands are centred on begin (settling into them is no news).
+    """
+    n = max(1, int(round(config.settle_window_s / dt)))
+    kernel = np.ones(n) / n
+    mean_speed = np.convolve(speed, kernel, mode="valid")
+    mean_stability = np.convolve(stability, kernel, mode="valid")
+    ends = times[n - 1:]
+    final = times >= times[-1] - config.final_s
+    inside = ((np.abs(mean_speed - speed[final].mean()) <= config.settle_speed_mps)
+              & (np.abs(mean_stability - stability[final].mean()) <= config.settle_stability_cm))
+    after = ends >= change_s
+    if not inside[after].any():
+        return math.nan
+    outside = np.flatnonzero(after & ~inside)
+    if len(outside) == 0:
+        return 0.0
+    if outside[-1] + 1 >= len(ends) or ends[outside[-1] + 1] > times[-1] - config.final_s:
+        return math.nan
+    return float(ends[outside[-1] + 1] - change_s)
+
+
+def compare(controllers: Optional[List[Controller]] = None, config: CompareConfig = CompareConfig(),
+            har_model: Any = None, activities: Sequence[str] = COMPARE_ACTIVITIES,
+            progress: Optional[Callable[[str], None]] = None) -> Dict[str, Any]:
+    """Run the comparison; returns ``{"rows": [...], "adaptation": [...], "config": {...}}``."""
+    from .har import HARModel
+    from .imu import schedule_recording
+    from .policies import bundled_har_model
+
+    controllers = controllers if controllers is not None else load_controllers()
+    har_model = har_model if har_model is not None else HARModel.load(bundled_har_model())
+    adaptation: Dict[str, Dict[str, Any]] = {}
+    change_s = config.adaptation_schedule[0][1]
+    schedule_s = sum(s for _, s in config.adaptation_schedule)
+    new_activity = config.adaptation_schedule[1][0]
+    for controller in controllers:
+        values, delays, falls = [], [], 0
+        for k in range(config.episodes):
+            recording = schedule_recording(config.adaptation_schedule, subject=7 + k, seed=config.seed + k)
+            infos, events = _run(controller, "walk", schedule_s, config.seed + k, recording, har_model,
+                                 labels="har" if controller.told else "none")
+            told = [e.time_s for e in events if e.time_s >= change_s and e.predicted == new_activity]
+            if told:
+                delays.append(told[0] - change_s)
+            if infos[-1]["fell"] or infos[-1]["physics_blowup"]:
+                falls += 1
+                continue
+            times = np.array([i["time"] for i in infos])
+            speed = np.array([i["v_forward_mps"] for i in infos])
+            stability = np.array([i["stability_cm"] for i in infos])
+            values.append(settle_time(times, speed, stability, change_s, config))
+        finite = [v for v in values if math.isfinite(v)]
+        adaptation[controller.name] = {
+            "controller": controller.name,
+            "adaptation_s": float(np.mean(finite)) if finite else math.nan,
+            "adaptation_std_s": float(np.std(finite)) if finite else math.nan,
+            "settled": len(finite),
+            "episodes": config.episodes,
+            "fell": falls,
+            "label_delay_s": float(np.mean(delays)) if delays else math.nan,
+        }
+        if progress:
+            progress(f"{controller.name}: adaptation {adaptation[controller.name]['adaptation_s']:.2f} s")
+    rows = []
+    for controller in controllers:
+        for activity in activities:
+            episodes = []
+            for k in range(config.episodes):
+                recording, labels = None, "none"
+                if controller.told:
+                    if activity in HAR_LABEL:
+                        length = max(config.seconds, har_model.windows.seconds) + 1.0  # at least one window
+                        recording = schedule_recording(((HAR_LABEL[activity], length),),
+                                                       subject=7 + k, seed=config.seed + k)
+                        labels = "har"
+                infos, _ = _run(controller, activity, config.seconds, config.seed + k, recording, har_model, labels)
+                episodes.append(_episode_metrics(infos))
+            row: Dict[str, Any] = {"controller": controller.name, "activity": activity}
+            for key in ("speed_mps", "metabolic_j_per_kg", "stability_cm"):
+                data = np.array([e[key] for e in episodes], dtype=float)
+                row[key] = float(np.nanmean(data)) if np.isfinite(data).any() else math.nan
+                row[f"{key}_std"] = float(np.nanstd(data)) if np.isfinite(data).any() else math.nan
+            row["fall_rate"] = float(np.mean([e["fell"] for e in episodes]))
+            row["adaptation_s"] = adaptation[controller.name]["adaptation_s"]
+            row["episodes"] = config.episodes
+            rows.append(row)
+            if progress:
+                progress(f"{controller.name:6s} {activity:11s} {row['speed_mps']:5.2f} m/s  {row['metabolic_j_per_kg']:5.2f} J/kg/s  "
+                         f"{row['stability_cm']:5.2f} cm  falls {row['fall_rate']:.0%}")
+    return {"rows": rows, "adaptation": list(adaptation.values()), "config": asdict(config)}
+
+
+def _cell(mean: float, std: float, digits: int = 2) -> str:
+    if not math.isfinite(mean):
+        return "-"
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def markdown_tables(result: Dict[str, Any]) -> str:
+    """The comparison as Markdown: per-activity metrics (paper Tables 3-4) and adaptation times (3.3)."""
+    lines = ["| activity | controller | speed (m/s) | metabolic proxy (J/kg/s) | stability (cm) | falls |",
+             "|---|---|---|---|---|---|"]
+    for row in sorted(result["rows"], key=lambda r: (COMPARE_ACTIVITIES.index(r["activity"]), CONTROLLERS.index(r["controller"]))):
+        lines.append(f"| {row['activity']} | {row['controller']} | {_cell(row['speed_mps'], row['speed_mps_std'])} | "
+                     f"{_cell(row['metabolic_j_per_kg'], row['metabolic_j_per_kg_std'])} | "
+                     f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {row['fall_rate']:.0%} |")
+    change = " then ".join(f"{label} {seconds:g} s" for label, seconds in result["config"]["adaptation_schedule"])
+    lines += ["", f"Adaptation ({change}):", "",
+              "| controller | adaptation time (s) | settled | fell | HAR label after the change (s) |", "|---|---|---|---|---|"]
+    for a in result["adaptation"]:
+        delay = f"{a['label_delay_s']:.2f}" if math.isfinite(a["label_delay_s"]) else "-"
+        lines.append(f"| {a['controller']} | {_cell(a['adaptation_s'], a['adaptation_std_s'])} | "
+                     f"{a['settled']}/{a['episodes']} | {a['fell']}/{a['episodes']} | {delay} |")
+    c = result["config"]
+    lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds {c['seed']}-{c['seed'] + c['episodes'] - 1}); "
+              "mean ± standard deviation over episodes."]
+    return "\n".join(lines)

@@ -1,0 +1,217 @@
+"""IMU in the loop: replay an IMU recording beside the walker, classify it as it streams, feed the label to the policy.
+
+``HARInTheLoop`` wraps an ``Exo2DEnv`` made with activities. It replays an
+IMU CSV (``exo2d.har.read_csv``; its ``activity`` column is the ground truth)
+in step with simulated time: sample ``i`` "arrives" at ``times[i] - times[0]``
+seconds into the episode. The moment a window of the HAR model's size is
+complete (its last sample has arrived), the model classifies it and the
+predicted activity goes into the observation (``Exo2DEnv.set_label``); never
+earlier. The terrain follows the ground truth: when the recording's activity
+changes, the env lays the new ground ahead of the walker (``set_activity``).
+
+Before the first window is complete the policy is told ``initial_label``
+(the exoskeleton is switched on in walking mode).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional, Tuple
+
+import gymnasium as gym
+import numpy as np
+
+from .activity import activity_of_label
+from .errors import Exo2DError
+
+LABEL_SOURCES = ("har", "truth", "none")
+"""What the observation is told: the HAR prediction, the true activity, or nothing new (the initial label)."""
+
+
+@dataclass
+class LabelEvent:
+    """One window classified during the episode."""
+
+    time_s: float
+    """Episode time at which the window was complete and classified (s)."""
+    window_start_s: float
+    """Episode time of the window's first sample (s)."""
+    predicted: str
+    """The HAR model's label (as the model names it)."""
+    true: str
+    """The recording's activity at the window's last sample (as the recording names it)."""
+
+
+class HARInTheLoop(gym.Wrapper):
+    """Replay ``recording`` in step with the env, classify windows with ``har_model`` as they complete.
+
+    Args:
+        env: an ``Exo2DEnv`` (or a wrapper of one) made with ``ActivityConfig(activity=...)``.
+        recording: an ``exo2d.har.Recording`` with an activity column (the ground truth).
+        har_model: an ``exo2d.har.HARModel``; needed with ``labels="har"``.
+        labels: "har" (the prediction goes into the observation), "truth" (the true
+            activity does, the moment it changes) or "none" (the policy keeps being told
+            ``initial_label``).
+        initial_label: what the policy is told before the first window completes.
+
+    ``info`` gains ``true_activity``, ``told_activity`` and ``har_events`` (the
+    windows classified during that step, as ``LabelEvent``s). The episode is
+    truncated when the recording ends.
+    """
+
+    def __init__(self, env: gym.Env, recording: Any, har_model: Any = None, labels: str = "har",
+                 initial_label: str = "walk") -> None:
+        super().__init__(env)
+        base = env.unwrapped
+        if not getattr(base.config, "activity", None) or not base.config.activity.enabled:
+            raise Exo2DError("HARInTheLoop needs an env made with activity=ActivityConfig(activity=...)")
+        if labels not in LABEL_SOURCES:
+            raise Exo2DError(f"labels must be one of {', '.join(LABEL_SOURCES)}, got {labels!r}")
+        if recording.activities is None:
+            raise Exo2DError(f"{recording.source}: an IMU schedule needs an activity column (the true activity)")
+        if labels == "har" and har_model is None:
+            raise Exo2DError("labels='har' needs a HAR model")
+        self.recording = recording
+        self.har_model = har_model
+        self.labels = labels
+        self.initial_label = activity_of_label(initial_label)
+        self._true = [activity_of_label(str(a)) for a in recording.activities]
+        self._times = np.asarray(recording.times, dtype=np.float64) - float(recording.times[0])
+        self.duration_s = float(self._times[-1])
+        if har_model is not None:
+            har_model.check_labels([recording])
+            self._window = har_model.windows.window
+            self._step = har_model.windows.step
+            if len(recording) < self._window:
+                raise Exo2DError(f"{recording.source}: {len(recording)} samples, the HAR model's window needs {self._window}")
+        self.events: List[LabelEvent] = []
+
+    def _sample_index(self, t: float) -> int:
+        """Index of the last sample that has arrived by episode time ``t``."""
+        return int(np.searchsorted(self._times, t + 1e-9, side="right")) - 1
+
+    def reset(self, **kwargs: Any) -> Tuple[np.ndarray, Dict[str, Any]]:
+        options = dict(kwargs.pop("options", None) or {})
+        options["activity"] = self._true[0]
+        obs, info = self.env.reset(options=options, **kwargs)
+        base = self.env.unwrapped
+        self._told = self._true[0] if self.labels == "truth" else self.initial_label
+        base.set_label(self._told)
+        self._next_window = 0  # index of the next window to classify
+        self.events = []
+        obs = base.observation()
+        info.update(true_activity=self._true[0], told_activity=self._told, har_events=[])
+        return obs, info
+
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        base = self.env.unwrapped
+        t = float(info["time"])
+        index = self._sample_index(t)
+        true = self._true[index]
+        new_events: List[LabelEvent] = []
+        if self.labels == "har":
+            while self._next_window * self._step + self._window - 1 <= index:
+                start = self._next_window * self._step
+                last = start + self._window - 1
+                predicted = str(self.har_model.predict_windows(self.recording.signals[start:last + 1])[0])
+                new_events.append(LabelEvent(t, float(self._times[start]), predicted, str(self.recording.activities[last])))
+                self._told = activity_of_label(predicted)
+                self._next_window += 1
+        elif self.labels == "truth":
+            self._told = true
+        if true != base.activity:
+            base.set_activity(true, label=self._told)
+        elif self._told != info.get("activity_label"):
+            base.set_label(self._told)
+        self.events += new_events
+        obs = base.observation()
+        info.update(true_activity=true, told_activity=self._told, har_events=new_events,
+                    activity=base.activity, activity_label=self._told)
+        if t >= self.duration_s - 1e-9:
+            truncated = True
+        return obs, reward, terminated, truncated, info
+
+
+def load_schedule(path: Any, rate_hz: float = 50.0):
+    """Read an IMU schedule CSV (``exo2d.har.read_csv`` with its activity column required)."""
+    from .har import read_csv
+
+    recording = read_csv(path, rate_hz=rate_hz, require_activity=True)
+    unknown = sorted({str(a) for a in recording.activities} - set(_known_labels()))
+    if unknown:
+        row = next(i for i, a in enumerate(recording.activities) if str(a) in unknown) + 1
+        raise Exo2DError(f"{path}: row {row} (line {row + 1}), column activity: {unknown[0]!r} is not an activity "
+                         f"(expected one of {', '.join(_known_labels())})")
+    return recording
+
+
+def _known_labels() -> Tuple[str, ...]:
+    from .activity import ACTIVITIES, HAR_LABEL_TO_ACTIVITY
+
+    return tuple(HAR_LABEL_TO_ACTIVITY) + tuple(a for a in ACTIVITIES if a not in HAR_LABEL_TO_ACTIVITY)
+
+
+@dataclass
+class HarWalkResult:
+    """What ``har_walk`` measured."""
+
+    distance_m: float
+    time_s: float
+    fell: bool
+    events: List[LabelEvent]
+    """Every window the HAR model classified, in order."""
+    label_accuracy: float
+    """Fraction of the classified windows whose predicted activity is the true one (as env activities)."""
+    told_correct_fraction: float
+    """Fraction of the steps during which the policy was told the true activity."""
+    frames: int
+    """Frames written to the GIF (0 without one)."""
+
+    def summary(self) -> str:
+        end = "fell" if self.fell else "did not fall"
+        return (f"{self.time_s:.1f} s, {self.distance_m:+.2f} m, {end}; {len(self.events)} windows classified, "
+                f"{self.label_accuracy:.0%} right; the policy was told the true activity {self.told_correct_fraction:.0%} of the time")
+
+
+def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "har", gif: Any = None,
+             seed: int = 0, seconds: Optional[float] = None, frame_every: int = 2) -> HarWalkResult:
+    """Walk ``policy`` (a ``TrainedPolicy`` made with activities) through ``recording``'s schedule with HAR in the loop.
+
+    With ``gif``, draws every ``frame_every``-th step (terrain, walker, true and
+    told activity) and writes the GIF there.
+    """
+    from .env import Exo2DEnv
+
+    length = seconds if seconds is not None else float(recording.times[-1] - recording.times[0])
+    render_mode = "rgb_array" if gif is not None else None
+    from dataclasses import replace
+
+    full_stairs = replace(policy.env_config.terrain, step_rise_range_m=None)  # no training curriculum
+    env = HARInTheLoop(Exo2DEnv(render_mode=render_mode, config=policy.env_config, terrain=full_stairs,
+                                max_episode_seconds=max(length, 1.0 / 30.0), min_speed_mps=None, flight_limit_s=None),
+                       recording, har_model, labels=labels)
+    frames = []
+    told_right = steps = 0
+    try:
+        obs, info = env.reset(seed=seed)
+        if gif is not None:
+            frames.append(env.render())
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated or info["time"] >= length - 1e-9
+            steps += 1
+            told_right += info["told_activity"] == info["true_activity"]
+            if gif is not None and (steps % frame_every == 0 or done):
+                frames.append(env.render())
+    finally:
+        env.close()
+    if gif is not None:
+        from .render import save_gif
+
+        save_gif(frames, gif, fps=env.unwrapped.metadata["render_fps"] / frame_every)
+    events = env.events
+    right = [activity_of_label(e.predicted) == activity_of_label(e.true) for e in events]
+    return HarWalkResult(float(info["distance"]), float(info["time"]), bool(info["fell"]), list(events),
+                         float(np.mean(right)) if right else float("nan"), told_right / max(steps, 1), len(frames))

@@ -1,0 +1,126 @@
+"""The HAR paper's reward, eq. (10), and the measures it is made of, as pure functions.
+
+    R = w1 * v_forward - w2 * E_metabolic + w3 * S_stability,   (w1, w2, w3) = (1.0, 0.5, 0.8)
+
+The paper names the quantities but not how it computed them; these are the
+documented stand-ins (nothing here touches the physics; the env feeds in the
+numbers, ``exo2d.body.Biped`` measures them):
+
+* ``v_forward`` (m/s): the pelvis' forward speed over the step.
+* ``E_metabolic``: a metabolic *proxy*, the actuators' absolute mechanical
+  power per kilogram of body, ``sum_j |tau_j * omega_j| / m`` (W/kg, i.e. J/kg
+  each second; the paper prints J/kg with no time base). Muscles spend energy on
+  negative work too, hence the absolute value; the efficiency factor (about
+  0.25) is left out because it only rescales the term.
+* ``S_stability`` (cm): the zero-moment point's margin inside the support base,
+  the distance from the ZMP to the nearer edge of the soles on the ground
+  (negative outside, ``-clip`` with no foot down), clipped to +-``stability_clip_cm``.
+  The ZMP is computed from every segment's mass, centre of mass, linear and
+  angular acceleration (``zero_moment_point``); while it lies inside the
+  support base it coincides with the centre of pressure.
+
+The paper also "adjusts the reward by the detected activity"; the env
+multiplies the speed and stability terms by the activity's
+``exo2d.activity.Emphasis``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Dict, Sequence, Tuple
+
+import numpy as np
+
+from .errors import check_numbers
+
+HAR_TERM_NAMES = ("v_forward", "metabolic", "stability")
+"""Names of eq. (10)'s three terms in ``info["reward_terms"]``."""
+
+GRAVITY = 9.81
+"""g (m/s^2)."""
+
+
+@dataclass(frozen=True)
+class HARRewardConfig:
+    """Weights of eq. (10); the defaults are the paper's "(e.g. 1.0, 0.5, 0.8)"."""
+
+    w_speed: float = 1.0
+    """w1: reward per m/s of forward speed."""
+    w_metabolic: float = 0.5
+    """w2: cost per W/kg of the metabolic proxy."""
+    w_stability: float = 0.8
+    """w3: reward per cm of ZMP stability margin."""
+    stability_clip_cm: float = 3.0
+    """S_stability is clipped to +-this (cm), and is -this with no foot on the ground."""
+
+    def __post_init__(self) -> None:
+        check_numbers(self, ("w_speed", "w_metabolic", "w_stability", "stability_clip_cm"))
+
+
+def metabolic_proxy(joint_work_j: float, body_mass_kg: float, dt: float) -> float:
+    """E_metabolic = (sum_j integral |tau_j * omega_j| dt) / (m * dt): mean absolute joint power per kg (W/kg)."""
+    return joint_work_j / (body_mass_kg * dt)
+
+
+def zero_moment_point(positions: np.ndarray, accelerations: np.ndarray, masses: np.ndarray,
+                      inertias: np.ndarray, angular_accelerations: np.ndarray, ground_y: float) -> float:
+    """x of the zero-moment point on the ground line y = ``ground_y`` (m).
+
+        x_zmp = (sum_i m_i [(a_iy + g) x_i - a_ix (y_i - y_g)] - sum_i I_i alpha_i) / sum_i m_i (a_iy + g)
+
+    ``positions`` and ``accelerations`` are (n, 2) centres of mass and their
+    accelerations, ``masses``, ``inertias`` (about each centre of mass) and
+    ``angular_accelerations`` are (n,). Returns NaN when the vertical ground
+    force would be zero or negative (the body in free fall).
+    """
+    x, y = positions[:, 0], positions[:, 1]
+    ax, ay = accelerations[:, 0], accelerations[:, 1]
+    vertical = masses * (ay + GRAVITY)
+    denominator = float(vertical.sum())
+    if denominator <= 1e-9:
+        return math.nan
+    numerator = float((vertical * x - masses * ax * (y - ground_y)).sum() - (inertias * angular_accelerations).sum())
+    return numerator / denominator
+
+
+def support_base(sole_x: Sequence[Tuple[float, float]]) -> Tuple[float, float]:
+    """(rear, front) x of the support base: the span of the soles on the ground, each given as (heel x, toe x)."""
+    if not sole_x:
+        return math.nan, math.nan
+    return min(min(s) for s in sole_x), max(max(s) for s in sole_x)
+
+
+def stability_margin_cm(zmp_x: float, base: Tuple[float, float], clip_cm: float = 3.0) -> float:
+    """S_stability = min(x_zmp - rear, front - x_zmp) in cm, clipped to +-clip; -clip with no support or no ZMP."""
+    rear, front = base
+    if not (math.isfinite(zmp_x) and math.isfinite(rear)):
+        return -clip_cm
+    margin = 100.0 * min(zmp_x - rear, front - zmp_x)
+    return max(-clip_cm, min(clip_cm, margin))
+
+
+def r_speed(v_forward: float, config: HARRewardConfig = HARRewardConfig(), emphasis: float = 1.0) -> float:
+    """w1 * v_forward (times the activity's speed emphasis)."""
+    return config.w_speed * emphasis * v_forward
+
+
+def r_metabolic(e_metabolic: float, config: HARRewardConfig = HARRewardConfig()) -> float:
+    """-w2 * E_metabolic."""
+    return -config.w_metabolic * e_metabolic
+
+
+def r_stability(s_stability_cm: float, config: HARRewardConfig = HARRewardConfig(), emphasis: float = 1.0) -> float:
+    """w3 * S_stability (times the activity's stability emphasis)."""
+    return config.w_stability * emphasis * s_stability_cm
+
+
+def har_reward_terms(v_forward: float, e_metabolic: float, s_stability_cm: float,
+                     config: HARRewardConfig = HARRewardConfig(), speed_emphasis: float = 1.0,
+                     stability_emphasis: float = 1.0) -> Dict[str, float]:
+    """The three terms of eq. (10) by name (``HAR_TERM_NAMES``); their sum is R."""
+    return {
+        "v_forward": r_speed(v_forward, config, speed_emphasis),
+        "metabolic": r_metabolic(e_metabolic, config),
+        "stability": r_stability(s_stability_cm, config, stability_emphasis),
+    }

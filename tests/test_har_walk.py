@@ -1,0 +1,340 @@
+"""HAR-aware walking: terrains, the activity one-hot, the HAR reward's measures, IMU in the loop, the PD baseline, compare."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pymunk
+import pytest
+
+from exo2d.activity import ACTIVITIES, ActivityConfig, activity_of_label
+from exo2d.baseline import PDConfig, PDWalker, pd_env_options
+from exo2d.env import EnvConfig, Exo2DEnv, observation_names
+from exo2d.har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm, support_base,
+                              zero_moment_point)
+from exo2d.presets import env_config_from_dict, env_config_to_dict, get_preset
+from exo2d.reward import RewardConfig
+from exo2d.terrain import Terrain
+
+
+# -- terrain geometry ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind, x, height", [
+    ("flat", 3.0, 0.0),
+    ("stairs_up", 0.99, 0.0),      # the level lead-in
+    ("stairs_up", 1.0, 0.05),      # the first riser is at feature_start_m
+    ("stairs_up", 1.79, 0.10),     # second tread
+    ("stairs_down", 1.5, -0.10),
+    ("slope", 2.0, math.tan(math.radians(5.0))),
+])
+def test_terrain_heights(kind, x, height):
+    course = Terrain(kind=kind).course()
+    assert course.height_at(x) == pytest.approx(height, abs=1e-9)
+
+
+def test_stairs_level_off_after_their_length():
+    t = Terrain(kind="stairs_up", feature_length_m=2.0)
+    course = t.course()
+    assert course.height_at(50.0) == pytest.approx(t.step_rise_m * 5)
+
+
+def test_a_switch_keeps_the_ground_continuous_and_the_shapes_follow_the_profile():
+    space = pymunk.Space()
+    course = Terrain(kind="stairs_up").course()
+    course.add_to(space)
+    before = course.height_at(3.05)
+    course.switch("stairs_down", 3.05)
+    assert course.height_at(3.05) == pytest.approx(before - 0.05)  # the first stair down starts right there
+    assert course.height_at(3.05 - 1e-6) == pytest.approx(before)
+    # every static segment lies on the drawn profile
+    profile = course.profile(-1.0, 30.0)
+    for shape in space.shapes:
+        for x, y in (shape.a, shape.b):
+            if -1.0 < x < 30.0:
+                assert np.min(np.hypot(profile[:, 0] - x, profile[:, 1] - y)) < 1e-9
+
+
+def test_a_box_dropped_on_a_stair_rests_on_its_tread():
+    space = pymunk.Space()
+    space.gravity = (0, -9.81)
+    course = Terrain(kind="stairs_up").course()
+    course.add_to(space)
+    body = pymunk.Body(1.0, pymunk.moment_for_box(1.0, (0.1, 0.1)))
+    body.position = (1.6, 0.5)  # above the second tread (0.10 m high)
+    shape = pymunk.Poly.create_box(body, (0.1, 0.1))
+    shape.friction = 1.0
+    space.add(body, shape)
+    for _ in range(600):
+        space.step(1 / 240)
+    # Pymunk lets shapes overlap by a few mm (Space.collision_slop is 0.1 in its units; exo2d keeps the default)
+    assert body.position.y == pytest.approx(0.10 + 0.05, abs=6e-3)
+
+
+def test_bad_terrain_values_are_refused():
+    with pytest.raises(ValueError, match="kind"):
+        Terrain(kind="ice")
+    with pytest.raises(ValueError, match="step_run_m"):
+        Terrain(step_run_m=0.0)
+
+
+# -- the activity in the env --------------------------------------------------------------------
+
+
+def activity_env(**overrides):
+    return Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk"), **overrides))
+
+
+def test_the_one_hot_shows_the_label_and_nothing_else_changes():
+    env = activity_env()
+    names = env.observation_names
+    assert names[-5:] == tuple(f"activity_{a}" for a in ACTIVITIES)
+    assert env.observation_space.shape == (len(names),) == (39,)
+    obs, info = env.reset(seed=0)
+    assert info["activity"] == "walk" and obs[-5:].tolist() == [1, 0, 0, 0, 0]
+    env.set_label("stairs_up")
+    told = env.observation()
+    assert told[-5:].tolist() == [0, 1, 0, 0, 0]
+    assert np.array_equal(told[:-5], obs[:-5])
+    assert env.activity == "walk" and env.course.kind == "flat"  # the label is not the truth
+
+
+def test_without_activities_the_observation_is_the_case_reports():
+    assert observation_names(EnvConfig()) == observation_names(EnvConfig(activity=ActivityConfig(activity=None)))
+    assert len(observation_names(EnvConfig())) == 34
+
+
+def test_reset_picks_the_terrain_of_the_activity():
+    env = activity_env()
+    for activity, kind in (("stairs_up", "stairs_up"), ("stand", "flat"), ("slope", "slope"), ("sitting_down", "flat")):
+        obs, info = env.reset(seed=0, options={"activity": activity})
+        assert env.course.kind == kind
+        assert obs[-5 + ACTIVITIES.index(activity_of_label(activity))] == 1.0
+
+
+def test_set_activity_lays_the_new_ground_ahead_of_the_front_foot():
+    env = activity_env()
+    env.reset(seed=0)
+    front = float(np.max(env.biped.state().joints[:, 2, 0]))
+    env.set_activity("stairs_up")
+    start = env.course.sections[-1].x0
+    assert start == pytest.approx(front + env.config.activity.terrain_lead_m)
+    assert env.course.height_at(start - 0.01) == 0.0 and env.course.height_at(start + 0.01) == pytest.approx(0.05)
+    assert env.activity == "stairs_up" and env.observation()[-4] == 1.0
+
+
+def test_random_activities_change_every_period():
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="random", period_s=1.0), max_episode_seconds=3.5,
+                                    fall_height=-5.0, fall_tilt_deg=179.0))  # nothing ends it early
+    env.reset(seed=3)
+    seen = [env.activity]
+    for _ in range(int(3.5 * 30)):
+        _, _, terminated, truncated, info = env.step(np.zeros(6))
+        if info["activity"] != seen[-1]:
+            seen.append(info["activity"])
+            assert info["time"] == pytest.approx(len(seen) - 1, abs=1e-9)
+        if terminated or truncated:
+            break
+    assert len(seen) >= 3 and all(a != b for a, b in zip(seen, seen[1:]))
+
+
+def test_the_speed_emphasis_scales_the_forward_term_and_stand_stops_the_speed_line():
+    base = dict(min_speed_mps=0.5, min_speed_grace_s=0.0, alternate_legs=False, action_mode="position",
+                reward=RewardConfig(forward_signed=True))
+    infos = {}
+    for activity in ("walk", "stairs_up", "stand"):  # the stairs begin 1 m ahead: the first step is on level ground
+        env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity=activity), **base))
+        env.reset(seed=0)
+        infos[activity] = env.step(np.zeros(6))[4]
+    forward = {a: i["reward_terms"]["forward"] for a, i in infos.items()}
+    assert forward["walk"] != 0.0
+    assert forward["stairs_up"] == pytest.approx(0.6 * forward["walk"])   # Emphasis(speed=0.6)
+    assert forward["stand"] == 0.0
+    assert infos["walk"]["too_slow"] and not infos["stand"]["too_slow"]    # no speed line in the stand task
+
+
+def test_an_activity_policy_config_survives_json():
+    config = get_preset("har-walk").env_config()
+    again = env_config_from_dict(json.loads(json.dumps(env_config_to_dict(config))))
+    assert again == config
+
+
+def test_bad_activity_values_are_refused():
+    with pytest.raises(ValueError, match="activity"):
+        ActivityConfig(activity="running")
+    with pytest.raises(ValueError, match="reward_model"):
+        EnvConfig(reward_model="mine")
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="activity"):
+        env.set_activity("walk")
+
+
+# -- the HAR paper's reward ---------------------------------------------------------------------
+
+
+def test_zmp_of_a_body_at_rest_is_under_its_centre_of_mass():
+    positions = np.array([[0.1, 1.0], [0.3, 0.5]])
+    masses = np.array([1.0, 3.0])
+    zmp = zero_moment_point(positions, np.zeros((2, 2)), masses, np.ones(2), np.zeros(2), ground_y=0.0)
+    assert zmp == pytest.approx((0.1 * 1 + 0.3 * 3) / 4)
+
+
+def test_zmp_moves_back_when_the_body_accelerates_forward():
+    # a point mass 1 m up accelerating at a: x_zmp = x - a * h / g
+    zmp = zero_moment_point(np.array([[0.0, 1.0]]), np.array([[0.981, 0.0]]), np.ones(1), np.zeros(1), np.zeros(1), 0.0)
+    assert zmp == pytest.approx(-0.1)
+
+
+def test_stability_margin_by_hand():
+    base = support_base([(-0.05, 0.17)])
+    assert base == (-0.05, 0.17)
+    assert stability_margin_cm(0.0, base, clip_cm=10) == pytest.approx(5.0)
+    assert stability_margin_cm(0.20, base, clip_cm=10) == pytest.approx(-3.0)
+    assert stability_margin_cm(0.06, base, clip_cm=5) == 5.0
+    assert stability_margin_cm(math.nan, base) == -3.0
+    assert stability_margin_cm(0.0, support_base([])) == -3.0
+
+
+def test_har_reward_terms_are_eq_10():
+    terms = har_reward_terms(1.2, 5.1, 4.5, HARRewardConfig())
+    assert sum(terms.values()) == pytest.approx(1.0 * 1.2 - 0.5 * 5.1 + 0.8 * 4.5)
+    assert metabolic_proxy(70.0, 35.0, 0.5) == pytest.approx(4.0)
+
+
+def test_the_env_measures_and_the_har_reward_sum_up():
+    env = Exo2DEnv(config=EnvConfig(reward_model="har", activity=ActivityConfig(activity="walk")))
+    env.reset(seed=0)
+    for _ in range(5):
+        _, reward, _, _, info = env.step(np.zeros(6))
+    assert set(info["reward_terms"]) == {"v_forward", "metabolic", "stability"}
+    assert reward == pytest.approx(sum(info["reward_terms"].values()))
+    assert info["metabolic_w_per_kg"] >= 0.0 and info["joint_work_j"] >= 0.0
+    # standing on both feet: the ZMP is inside the support base
+    assert info["support_base"][0] < info["zmp_x"] < info["support_base"][1]
+    assert info["stability_cm"] > 0
+
+
+def test_pushing_costs_work():
+    env = Exo2DEnv(measure_effort=True, alternate_legs=False)
+    env.reset(seed=0)
+    _, _, _, _, still = env.step(np.zeros(6))
+    _, _, _, _, pushing = env.step(np.full(6, 0.8))
+    assert still["joint_work_j"] == 0.0 and pushing["joint_work_j"] > 1.0
+
+
+# -- IMU in the loop ----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def har_model():
+    from exo2d.har import HARModel
+    from exo2d.policies import bundled_har_model
+
+    return HARModel.load(bundled_har_model())
+
+
+def test_a_label_appears_exactly_when_its_window_completes(har_model):
+    from exo2d.har_loop import HARInTheLoop
+    from exo2d.imu import schedule_recording
+
+    recording = schedule_recording((("walking", 4.0), ("stairs_up", 6.0)), subject=8, seed=2)
+    env = HARInTheLoop(Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk"), max_episode_seconds=10.0,
+                                                 fall_height=-5.0, fall_tilt_deg=179.0)),  # nothing ends it early
+                       recording, har_model, labels="har", initial_label="stand")
+    obs, info = env.reset(seed=0)
+    assert info["told_activity"] == "stand" and obs[-1] == 1.0
+    n, step = har_model.windows.window, har_model.windows.step
+    times = recording.times - recording.times[0]
+    told, k = "stand", 0
+    while True:
+        obs, _, terminated, truncated, info = env.step(np.zeros(6))
+        t = info["time"]
+        for event in info["har_events"]:
+            complete = times[k * step + n - 1]
+            assert complete <= t + 1e-9 < complete + 1.0 / 30.0  # classified the first step it was complete
+            told = activity_of_label(event.predicted)
+            k += 1
+        assert info["told_activity"] == told  # the label changes only when a window completes
+        assert obs[-5 + ACTIVITIES.index(told)] == 1.0
+        if terminated or truncated:
+            break
+    first_complete = times[n - 1]
+    assert env.events[0].time_s == pytest.approx(math.ceil(first_complete * 30 - 1e-9) / 30)
+    assert [e.window_start_s for e in env.events] == pytest.approx([times[k * step] for k in range(len(env.events))])
+    # the terrain followed the ground truth at 4 s
+    assert env.unwrapped.activity == "stairs_up" and env.unwrapped.course.kind == "stairs_up"
+
+
+def test_the_wrapper_refuses_an_env_without_activities(har_model):
+    from exo2d.errors import Exo2DError
+    from exo2d.har_loop import HARInTheLoop
+    from exo2d.imu import schedule_recording
+
+    with pytest.raises(Exo2DError, match="activity"):
+        HARInTheLoop(Exo2DEnv(), schedule_recording((("walking", 3.0),)), har_model)
+
+
+# -- the PD baseline ----------------------------------------------------------------------------
+
+
+def test_the_pd_baseline_walks_10_s_on_flat_ground():
+    config = env_config_from_dict({**pd_env_options(), "activity": ActivityConfig(activity="walk", in_observation=False),
+                                   "max_episode_seconds": 10.0})
+    env = Exo2DEnv(config=config)
+    walker = PDWalker(env.observation_names, config.control_hz)
+    obs, info = env.reset(seed=0)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(walker(obs))
+        done = terminated or truncated
+    assert truncated and not info["fell"] and info["time"] == pytest.approx(10.0)
+    assert info["distance"] > 2.0
+
+
+def test_the_pd_baseline_needs_a_gait_clock():
+    with pytest.raises(ValueError, match="gait clock"):
+        PDWalker(observation_names(EnvConfig()))
+    with pytest.raises(ValueError, match="finite"):
+        PDConfig(clock_hz=math.nan)
+
+
+# -- the commands -------------------------------------------------------------------------------
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_compare_runs_end_to_end_and_its_json_has_every_row():
+    result = run("compare", "--episodes", "1", "--seconds", "1.5", "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert {(r["controller"], r["activity"]) for r in data["rows"]} == {
+        (c, a) for c in ("pd", "rl", "har-rl") for a in ("walk", "stairs_up", "stairs_down", "slope")}
+    for row in data["rows"]:
+        assert set(row) >= {"controller", "activity", "speed_mps", "metabolic_j_per_kg", "stability_cm", "fall_rate", "adaptation_s"}
+        assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
+
+
+def test_har_walk_draws_a_gif(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "har.gif"
+    result = run("har-walk", "--seconds", "3", "--gif", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "windows classified" in result.stdout
+    with Image.open(out) as gif:
+        assert gif.n_frames >= 40
+
+
+def test_har_walk_errors_are_one_line(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,activity,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z\n0.0,flying,0,0,9.8,0,0,0\n")
+    result = run("har-walk", str(bad))
+    assert result.returncode == 2 and "row 1" in result.stderr and "flying" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    result = run("har-walk", "--policy", "walk")
+    assert result.returncode == 2 and "without activities" in result.stderr
