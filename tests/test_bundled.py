@@ -23,10 +23,28 @@ def test_bundled_policy_is_small_and_loads(name):
 
 @pytest.mark.parametrize("name", BUNDLED)
 def test_bundled_policy_reproduces_its_recorded_evaluation(name):
+    """Rerunning the recorded command gives the recorded figures.
+
+    Bit-for-bit only on the machine that recorded them: another CPU's SIMD
+    maths (numpy's sin/cos, torch's matmuls) differs in the last bits, and a
+    walking biped is chaotic, so single episodes drift apart after a few
+    seconds. The mean over the recorded five episodes holds within 10 %.
+    """
     policy = load_policy(name)
-    recorded = json.loads((bundled_dir(name) / "evaluation.json").read_text())["result"]
-    first = gait.evaluate(policy, policy.make_env(), episodes=1, seed=0)
-    assert first["mean_distance_m"] == pytest.approx(recorded["distances_m"][0], abs=1e-6)
+    record = json.loads((bundled_dir(name) / "evaluation.json").read_text())
+    recorded = record["result"]
+    assert record["evaluate"] == f"exo2d evaluate {name} --episodes {recorded['episodes']} --seed 0 --json"
+    result = gait.evaluate(policy, policy.make_env(), episodes=recorded["episodes"], seed=0)
+    assert result["mean_distance_m"] == pytest.approx(recorded["mean_distance_m"], rel=0.10, abs=0.3)
+    assert result["step_frequency_hz"] == pytest.approx(recorded["step_frequency_hz"], rel=0.15)
+    assert abs(result["fall_rate"] - recorded["fall_rate"]) <= 0.4
+
+
+def test_bundled_policy_evaluation_is_deterministic():
+    policy = load_policy("terrains")  # random activities: the most branching of the four
+    first = gait.evaluate(policy, policy.make_env(), episodes=2, seed=3)
+    again = gait.evaluate(policy, policy.make_env(), episodes=2, seed=3)
+    assert first["distances_m"] == again["distances_m"] and first["mean_return"] == again["mean_return"]
 
 
 def test_case_report_policy_balances_the_whole_episode():
