@@ -2,7 +2,7 @@
 BipedalWalker-v3 as an fps baseline in the same run.
 
 Run: ``python benchmarks/learning.py [--presets walk,quick] [--seeds 0,1,2] [--out runs/bench]``
-(about 10 minutes per walk seed and 4 per quick seed on 2 cores). Prints, per run:
+(3 to 4 minutes per seed of either preset on 2 cores, about 20 in all). Prints, per run:
 the steps and wall time at which a deterministic checkpoint rollout first walked the preset's
 walking distance, the final evaluation (distance, fall rate, step frequency, foot slip,
 clearance over 3 episodes of 20 s) and PPO's fps; then medians per preset.

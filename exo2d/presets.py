@@ -192,7 +192,7 @@ WALK = Preset(
 QUICK = dataclasses.replace(
     WALK,
     name="quick",
-    description="walk, sized for a lesson on a laptop (about 4 minutes on 2 cores).",
+    description="walk, sized for a lesson on a laptop (3 to 5 minutes on 2 cores).",
     total_timesteps=500_000,
     checkpoints=4,
 )

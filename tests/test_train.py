@@ -1,6 +1,7 @@
 """Training with real Stable-Baselines3 PPO on tiny budgets: artifacts, resume, layouts, evaluate, Ctrl-C."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -156,11 +157,11 @@ def test_ctrl_c_saves_and_exits(tmp_path):
     folder = tmp_path / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--steps", "10000000",
                                 "--n-envs", "2", "--out", str(folder), "--no-progress"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.time() + 120
     while not (folder / "progress.csv").exists() and time.time() < deadline:
         time.sleep(0.2)
-    process.send_signal(signal.SIGINT)
+    os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C does: the trainer and its env workers all get it
     stdout, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     assert "interrupted at" in stdout and "Traceback" not in stderr
