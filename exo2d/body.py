@@ -23,6 +23,7 @@ exoskeleton's brake), which Pymunk solves with no Python cost per substep.
 from __future__ import annotations
 
 import math
+import signal
 from dataclasses import asdict, dataclass, replace
 from typing import Callable, List, NamedTuple, Sequence, Tuple
 
@@ -37,6 +38,8 @@ ACTION_NAMES = ("l_hip", "l_knee", "l_foot", "r_hip", "r_knee", "r_foot")
 """The case report's action vector, eq. (2)."""
 
 _BODY_GROUP = 1  # shapes sharing a ShapeFilter group never collide: no self-collision
+_CTRL_C = {signal.SIGINT}
+_CAN_DEFER_SIGNALS = hasattr(signal, "pthread_sigmask")  # POSIX; Windows has no signal masks
 
 
 DEFAULT_HEIGHT_M = 1.63
@@ -485,17 +488,24 @@ class Biped:
         """
         contacts = np.zeros(2)
         slip = np.zeros(2)
-        for leg, foot in enumerate(self.feet):
-            speeds: List[float] = []
+        # Pymunk calls ``collect`` from C, where an exception (a Ctrl-C's KeyboardInterrupt)
+        # would be printed and dropped: Ctrl-C waits until the readout is done.
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C) if _CAN_DEFER_SIGNALS else None
+        try:
+            for leg, foot in enumerate(self.feet):
+                speeds: List[float] = []
 
-            def collect(arbiter: pymunk.Arbiter) -> None:
-                for point in arbiter.contact_point_set.points:
-                    speeds.append(abs(foot.velocity_at_world_point(point.point_a).x))
+                def collect(arbiter: pymunk.Arbiter) -> None:
+                    for point in arbiter.contact_point_set.points:
+                        speeds.append(abs(foot.velocity_at_world_point(point.point_a).x))
 
-            foot.each_arbiter(collect)
-            if speeds:
-                contacts[leg] = 1.0
-                slip[leg] = sum(speeds) / len(speeds)
+                foot.each_arbiter(collect)
+                if speeds:
+                    contacts[leg] = 1.0
+                    slip[leg] = sum(speeds) / len(speeds)
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         return contacts, slip
 
     def pose(self) -> Pose:

@@ -18,10 +18,13 @@ checkpoint is never half-written. Ctrl-C saves the model and stops;
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
 import pickle
+import signal
+import threading
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -141,6 +144,8 @@ class TrainingCallback(BaseCallback):
         self.folder, self.every, self.preset_info = folder, every, preset_info
         self.seed, self.gif_seconds, self.wall_before = seed, gif_seconds, wall_before
         self.checkpoints: List[Dict[str, Any]] = []
+        self.stop_requested = False
+        """Set by Ctrl-C (see ``_ctrl_c_stops``): training ends at the next step."""
 
     def _on_training_start(self) -> None:
         self.started = self.last_time = time.perf_counter()
@@ -151,7 +156,7 @@ class TrainingCallback(BaseCallback):
         if self.num_timesteps - self.last_checkpoint >= self.every:
             self.last_checkpoint = (self.num_timesteps // self.every) * self.every
             self.checkpoint()
-        return True
+        return not self.stop_requested
 
     def _on_rollout_end(self) -> None:
         episodes = list(self.model.ep_info_buffer)  # the last 100 episodes (VecMonitor)
@@ -321,10 +326,12 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         interrupted = False
         started = time.perf_counter()
         try:
-            model.learn(total_timesteps=total - done_before, callback=callback, progress_bar=progress_bar,
-                        reset_num_timesteps=not resume)
+            with _ctrl_c_stops(callback):
+                model.learn(total_timesteps=total - done_before, callback=callback, progress_bar=progress_bar,
+                            reset_num_timesteps=not resume)
         except KeyboardInterrupt:
             interrupted = True
+        interrupted = interrupted or callback.stop_requested
         wall = time.perf_counter() - started
         _save_model(model, vec, folder)
         rollout = ppo_config.n_envs * ppo_config.n_steps
@@ -335,6 +342,30 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
                            [{k: v for k, v in c.items() if k != "frames"} for c in callback.checkpoints])
     finally:
         vec.close()
+
+
+@contextlib.contextmanager
+def _ctrl_c_stops(callback: TrainingCallback):
+    """While training, the first Ctrl-C asks ``callback`` to stop at the next step; a second one interrupts at once.
+
+    A KeyboardInterrupt raised wherever the signal lands can be lost: Pymunk
+    runs Python callbacks from C (the contact readout), and an exception there
+    is printed and dropped. A flag checked every step cannot be.
+    """
+    if threading.current_thread() is not threading.main_thread():  # signal handlers live in the main thread
+        yield
+        return
+
+    def ask_to_stop(signum: int, frame: Any) -> None:
+        if callback.stop_requested:
+            raise KeyboardInterrupt
+        callback.stop_requested = True
+
+    previous = signal.signal(signal.SIGINT, ask_to_stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _last_wall(folder: Path) -> float:

@@ -1,6 +1,8 @@
 """The env with real Pymunk physics: API, determinism, alternation, episode ends, bad input."""
 
 import math
+import os
+import signal
 import warnings
 
 import gymnasium as gym
@@ -373,3 +375,36 @@ def test_a_body_for_another_person_scales_lengths_and_masses_not_motors():
     assert BodyConfig.for_person(1.5, 50, max_knee_torque=100.0).max_knee_torque == 100.0
     with pytest.raises(ValueError, match="height_m"):
         BodyConfig.for_person(0, 50)
+
+
+class _CtrlC(Exception):
+    pass
+
+
+@pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="no signal masks on this platform")
+def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch):
+    """Pymunk calls the contact readout from C, which prints and drops exceptions: a Ctrl-C must come out after it."""
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    env.step(np.zeros(6))  # both feet on the ground
+    original = pymunk.Body.velocity_at_world_point
+    sent = []
+
+    def ctrl_c_once(body, point):
+        if not sent:
+            sent.append(True)
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(body, point)
+
+    def interrupt(signum, frame):
+        raise _CtrlC
+
+    monkeypatch.setattr(pymunk.Body, "velocity_at_world_point", ctrl_c_once)
+    previous = signal.signal(signal.SIGINT, interrupt)
+    try:
+        with pytest.raises(_CtrlC):
+            for _ in range(5):
+                env.step(np.zeros(6))
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert sent

@@ -164,8 +164,18 @@ def test_ctrl_c_saves_and_exits(tmp_path):
     os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C does: the trainer and its env workers all get it
     stdout, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
-    assert "interrupted at" in stdout and "Traceback" not in stderr
+    assert "interrupted at" in stdout and "Traceback" not in stderr and "Exception ignored" not in stderr
     assert load_policy(folder).steps > 0
+
+
+def test_ctrl_c_stops_an_evaluation_with_one_line():
+    process = subprocess.Popen([sys.executable, "-m", "exo2d", "evaluate", "walk", "--episodes", "1000"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(3.0)
+    os.killpg(process.pid, signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert stderr.strip() == "exo2d: interrupted"
 
 
 def test_the_walk_preset_trains_end_to_end(tmp_path):
