@@ -5,7 +5,8 @@ Run: ``python benchmarks/learning.py [--presets walk,quick] [--seeds 0,1,2] [--o
 (3 to 4 minutes per seed of either preset on 2 cores, about 20 in all). Prints, per run:
 the steps and wall time at which a deterministic checkpoint rollout first walked the preset's
 walking distance, the final evaluation (distance, fall rate, step frequency, foot slip,
-clearance over 3 episodes of 20 s) and PPO's fps; then medians per preset.
+clearance over 3 episodes of 20 s) and PPO's fps (the median over rollouts; ``run_fps`` counts the
+checkpoints' rollouts and GIFs too); then medians per preset.
 """
 
 from __future__ import annotations
@@ -34,6 +35,12 @@ def baseline_fps(steps: int = 20_000) -> float:
     start = time.perf_counter()
     model.learn(total_timesteps=steps)
     return model.num_timesteps / (time.perf_counter() - start)
+
+
+def ppo_fps(folder: Path) -> float:
+    """PPO's steps per second: the median over rollouts in ``progress.csv`` (a checkpoint's GIF makes its rollout an outlier)."""
+    with open(folder / "progress.csv") as handle:
+        return statistics.median(float(r["fps"]) for r in csv.DictReader(handle))
 
 
 def first_walk(folder: Path, threshold: float):
@@ -67,7 +74,8 @@ def main() -> None:
         for seed in [int(s) for s in args.seeds.split(",")]:
             folder = Path(args.out) / f"{name}-seed{seed}"
             result = train(preset, folder, seed=seed, progress_bar=False, checkpoints=10)
-            fps = result.steps / result.wall_s
+            run_fps = result.steps / result.wall_s  # with the checkpoints' rollouts and GIFs
+            fps = ppo_fps(folder)
             steps_to_walk, wall_to_walk = first_walk(folder, preset.walking_distance_m)
             policy = load_policy(folder)
             final = gait.evaluate(policy, policy.make_env(), episodes=3, seed=2000)
@@ -78,7 +86,7 @@ def main() -> None:
                 "step_frequency_hz": round(final["step_frequency_hz"], 2),
                 "slip_cm_per_step": round(100 * final["foot_slip_m_per_step"], 1),
                 "clearance_cm": round(100 * final["swing_clearance_m"], 1),
-                "fps": round(fps), "fps_vs_bipedalwalker": round(fps / fps_baseline, 2),
+                "fps": round(fps), "fps_vs_bipedalwalker": round(fps / fps_baseline, 2), "run_fps": round(run_fps),
             }
             rows.append(row)
             print(json.dumps(row))

@@ -246,7 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--preset", default="walk", help="case-report, walk, quick, har-walk or terrains (default: walk)")
     train.add_argument("--steps", type=_positive_int, help="env steps in all (default: the preset's budget)")
     train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's)")
+    train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's; the minibatch shrinks to the rollout if it must)")
     train.add_argument("--out", metavar="DIR", help="training folder (default: runs/PRESET)")
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")

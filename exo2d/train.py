@@ -255,7 +255,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
           body: Optional[BodyConfig] = None) -> TrainResult:
     """Train ``preset`` for ``steps`` env steps (the preset's budget by default) into folder ``out``.
 
-    ``init_from`` (a training folder or bundled policy; default: the preset's
+    ``n_envs`` overrides the preset's number of envs (its minibatch shrinks to
+    the rollout if it must). ``init_from`` (a training folder or bundled policy; default: the preset's
     ``init_from``) starts from that policy's weights instead of random ones.
     ``body`` trains another body (e.g. ``BodyConfig.for_person(1.50, 50)``), with
     the reward's knee and foot targets moved to its legs (``RewardConfig.for_legs``).
@@ -265,7 +266,9 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     total = int(steps if steps is not None else preset.total_timesteps)
     if total < 1:
         raise Exo2DError(f"steps must be >= 1, got {total}")
-    ppo_config = preset.ppo if n_envs is None else replace(preset.ppo, n_envs=n_envs)
+    ppo_config = preset.ppo
+    if n_envs is not None:  # a minibatch cannot be larger than the rollout: it shrinks with fewer envs
+        ppo_config = replace(ppo_config, n_envs=n_envs, batch_size=min(ppo_config.batch_size, n_envs * ppo_config.n_steps))
     env_config = preset.env_config()
     if body is not None:
         env_config = replace(env_config, body=body, reward=env_config.reward.for_legs(body.thigh_length, body.shank_length))

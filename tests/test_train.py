@@ -234,3 +234,10 @@ def test_training_another_body_saves_it_with_the_moved_reward_targets(tmp_path):
 
 def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_fewer_envs_than_the_preset_shrink_its_minibatch_to_the_rollout(tmp_path):
+    result = train("quick", tmp_path / "q", steps=512, n_envs=2, seed=0, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    ppo = json.loads((result.folder / "preset.json").read_text())["ppo"]
+    assert (ppo["n_envs"], ppo["n_steps"], ppo["batch_size"]) == (2, 128, 256)
+    assert result.steps == 512
