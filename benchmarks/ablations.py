@@ -1,6 +1,6 @@
 """The experiments behind the `walk` preset: each env setting trained from scratch, evaluated the same way.
 
-Run: ``python benchmarks/ablations.py [--only NAME,...] [--steps N] [--out runs/ablations]``
+Run: ``python benchmarks/ablations.py [--only NAME ...] [--steps N] [--out runs/ablations]``
 (about 5-7 minutes per variant on one core; two can run side by side on 2 cores). Each variant is
 trained with the walk preset's PPO settings, seed 0, then evaluated over 3 deterministic episodes
 of 20 s (seeds 100-102). The table in docs/reference/training.md was made by this script.
@@ -52,17 +52,25 @@ VARIANTS = {
     "residual 0.15 rad": (800_000, _residual(residual_range_rad=0.15)),
     "walk, slip 10 per m/s": (600_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
     "walk, slip 10 per m/s, 800k steps": (800_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
+    # Leave one change out of walk:
+    "walk without the flight limit": (600_000, _residual(flight_limit_s=None)),
+    "walk, stance leg held by springs": (600_000, _residual(alternate_legs=True)),
+    "walk, moving-leg terms with the -10": (600_000, _residual(reward_leg="moving", reward=FORWARD)),
     "walk": (None, None),
 }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", help="comma-separated variant names (default: all)")
+    parser.add_argument("--only", action="append", metavar="NAME",
+                        help="a variant to run (repeat for more; default: all); names hold commas, so quote each")
     parser.add_argument("--steps", type=int, help="override every variant's budget")
     parser.add_argument("--out", default="runs/ablations")
     args = parser.parse_args()
-    names = args.only.split(",") if args.only else list(VARIANTS)
+    names = args.only or list(VARIANTS)
+    unknown = [name for name in names if name not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variant {unknown[0]!r}; the variants: {', '.join(map(repr, VARIANTS))}")
     for name in names:
         steps, env = VARIANTS[name]
         preset = WALK if env is None else Preset(name=name, description=name, env=env, ppo=WALK.ppo,
