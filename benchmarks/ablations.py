@@ -1,8 +1,8 @@
 """The experiments behind the `walk` preset: each env setting trained from scratch, evaluated the same way.
 
 Run: ``python benchmarks/ablations.py [--only NAME ...] [--steps N] [--out runs/ablations]``
-(about 5-7 minutes per variant on one core; two can run side by side on 2 cores). Each variant is
-trained with the walk preset's PPO settings, seed 0, then evaluated over 3 deterministic episodes
+(about 3-7 minutes per variant on one core; two can run side by side on 2 cores). Each variant is
+trained with the walk preset's PPO settings, seed 0 (``--seed``), then evaluated over 3 deterministic episodes
 of 20 s (seeds 100-102). The table in docs/reference/training.md was made by this script.
 """
 
@@ -66,6 +66,7 @@ def main() -> None:
                         help="a variant to run (repeat for more; default: all); names hold commas, so quote each")
     parser.add_argument("--steps", type=int, help="override every variant's budget")
     parser.add_argument("--out", default="runs/ablations")
+    parser.add_argument("--seed", type=int, default=0, help="training seed (default 0, as in the docs' table)")
     args = parser.parse_args()
     names = args.only or list(VARIANTS)
     unknown = [name for name in names if name not in VARIANTS]
@@ -76,11 +77,13 @@ def main() -> None:
         preset = WALK if env is None else Preset(name=name, description=name, env=env, ppo=WALK.ppo,
                                                  total_timesteps=steps, checkpoints=4)
         folder = Path(args.out) / name.replace(" ", "_").replace(",", "").replace("+", "plus")
-        result = train(preset, folder, steps=args.steps or preset.total_timesteps, seed=0, progress_bar=False)
+        if args.seed:
+            folder = folder.with_name(f"{folder.name}-seed{args.seed}")
+        result = train(preset, folder, steps=args.steps or preset.total_timesteps, seed=args.seed, progress_bar=False)
         policy = load_policy(folder)
         scores = gait.evaluate(policy, policy.make_env(), episodes=3, seed=100)
         print(json.dumps({
-            "variant": name, "steps": result.steps, "wall_s": round(result.wall_s),
+            "variant": name, "seed": args.seed, "steps": result.steps, "wall_s": round(result.wall_s),
             "distance_m": round(scores["mean_distance_m"], 2), "fall_rate": scores["fall_rate"],
             "step_frequency_hz": round(scores["step_frequency_hz"], 2),
             "slip_cm_per_step": round(100 * scores["foot_slip_m_per_step"], 1),
