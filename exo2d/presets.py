@@ -148,7 +148,8 @@ WALK_CHANGES: Tuple[Change, ...] = (
     Change("the episode ends when both feet are off the ground for 0.1 s",
            "with a strong forward term the cheapest gait was leaping; a walk keeps a foot on the ground "
            "(the case report: 'at each step, one foot should remain in contact with the ground'). The prototype's "
-           "finding (22.7 m of leaps 1 m high); here walk without it also walked (10.6 m, 1.42 steps/s)"),
+           "finding (22.7 m of leaps 1 m high). With the rest of walk it does not matter: without it 3 seeds walked "
+           "10.6-11.7 m, as walk does (kept because the bundled policies were trained with it)"),
     Change("actions are offsets (within 0.25 rad) from a reference walking pose that moves with a 0.9 Hz gait "
            "clock, tracked by position-controlled actuators; the clock is in the observation",
            "with torque actions the same constraints gave 3.7 m with every episode ended early; with free "
@@ -160,8 +161,9 @@ WALK_CHANGES: Tuple[Change, ...] = (
     Change("the case report's terms are evaluated on the stance leg, and its -10 'foot ahead of knee' is 0",
            "on the swing leg, R_foot and R_knee pay for keeping the swing foot low, and the -10 fires in every "
            "normal swing and heel strike, where the knee extends before the foot lands. Measured effect so far: "
-           "faster learning (4.3 m at 200k steps against 1.3 m with the -10); at 600k steps walk without this "
-           "change also walked (11.8 m, with 7.4 cm of swing clearance against 14.6)"),
+           "faster learning (4.3 m at 200k steps against 1.3 m with the -10); at 600k steps, 3 seeds without it "
+           "walked as far with more slip (median 5.9 cm a step against 3.1) and less swing clearance (8.0 cm "
+           "against 10.6)"),
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker slid its push-off toe along the ground; at 10 per m/s seed 1 still slid "
            "12 cm a step, at 20 the slip is 3.7-5.0 cm"),
