@@ -342,6 +342,7 @@ class Exo2DEnv(gym.Env):
         self._airborne_s = 0.0
         self._moving = LEGS.index(c.first_moving_leg)
         self._state = self.biped.state()
+        self._world_soles = self.biped.sole_heights(self._state)
         if c.alternate_legs:
             stance = 1 - self._moving
             self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
@@ -402,6 +403,7 @@ class Exo2DEnv(gym.Env):
             return self._last_obs.copy(), 0.0, True, truncated, info
         previous_state = self._state
         self._state = state
+        self._world_soles = self.biped.sole_heights(state)  # for info and the ZMP's ground line
         self._positions = self._reward_frame(state.joints)
         self._contacts, self._slip = self.biped.foot_contacts()
         emphasis = c.activity.emphasis_of(self._activity) if self._activity is not None else None
@@ -515,7 +517,7 @@ class Exo2DEnv(gym.Env):
         """Height of each sole's lowest point above the ground under its ankle (m)."""
         ankles = self._state.joints[:, 2]
         ground = np.array([self.course.height_at(float(x)) for x in ankles[:, 0]])
-        return self.biped.sole_heights(self._state) - ground
+        return self._world_soles - ground
 
     def _reward_frame(self, world: np.ndarray) -> np.ndarray:
         """World joint positions to the reward frame (y = 0 at the standing hip height)."""
@@ -627,7 +629,7 @@ class Exo2DEnv(gym.Env):
         down = [leg for leg in range(2) if self._contacts[leg] > 0]
         spans = b.sole_spans(self._state)
         base = support_base([tuple(spans[leg]) for leg in down])
-        soles = self.biped.sole_heights(self._state)
+        soles = self._world_soles
         ground_y = float(min(soles[leg] for leg in down)) if down else float(soles.min())
         zmp = zero_moment_point(b.centres_of_mass(self._state), accelerations, b.masses, b.moments,
                                 angular_accelerations, ground_y)

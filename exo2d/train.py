@@ -98,11 +98,11 @@ def _rollout_frames(policy: TrainedPolicy, seconds: float, seed: int, caption: s
     env = policy.make_env(max_episode_seconds=seconds)
     renderer = BipedRenderer()
     obs, _ = env.reset(seed=seed)
-    frames = [renderer.draw(env.biped.pose(), env.config.terrain, caption=caption.format(distance=0.0))]
+    frames = [renderer.draw(env.biped.pose(), env.course, caption=caption.format(distance=0.0))]
     info = {"distance": 0.0}
     for _ in range(env.config.max_episode_steps):
         obs, _, terminated, truncated, info = env.step(policy(obs))
-        frames.append(renderer.draw(env.biped.pose(), env.config.terrain, terms=env.last_reward_terms,
+        frames.append(renderer.draw(env.biped.pose(), env.course, terms=env.last_reward_terms,
                                     caption=caption.format(distance=info["distance"])))
         if terminated or truncated:
             break
