@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from pathlib import Path
 
 from exo2d import gait
@@ -21,7 +22,13 @@ FORWARD = {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True}
 NO_KNEE_PENALTY = {**FORWARD, "foot_ahead_of_knee_penalty": 0.0}
 
 def _residual(**extra):
-    """The walk preset's env with some settings changed."""
+    """walk as it was during the experiments before the leave-one-out ones (with a 0.1 s flight limit), with some
+    settings changed."""
+    return {**WALK.env, "flight_limit_s": 0.1, **extra}
+
+
+def _walk(**extra):
+    """The walk preset's env with one change left out (or one setting changed)."""
     return {**WALK.env, **extra}
 
 
@@ -53,9 +60,12 @@ VARIANTS = {
     "walk, slip 10 per m/s": (600_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
     "walk, slip 10 per m/s, 800k steps": (800_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
     # Leave one change out of walk:
-    "walk without the flight limit": (600_000, _residual(flight_limit_s=None)),
-    "walk, stance leg held by springs": (600_000, _residual(alternate_legs=True)),
-    "walk, moving-leg terms with the -10": (600_000, _residual(reward_leg="moving", reward=FORWARD)),
+    "walk with a 0.1 s flight limit": (600_000, _walk(flight_limit_s=0.1)),
+    "walk, stance leg held by springs": (600_000, _walk(alternate_legs=True)),
+    "walk, moving-leg terms with the -10": (600_000, _walk(reward_leg="moving", reward=FORWARD)),
+    "walk without the 0.5 m/s line": (600_000, _walk(min_speed_mps=None)),
+    "walk without the slip penalty": (600_000, _walk(gait={"clock_hz": 0.9, "slip_weight": 0.0})),
+    "walk with the paper's R_forward": (600_000, _walk(reward={"foot_ahead_of_knee_penalty": 0.0})),
     "walk": (None, None),
 }
 
@@ -76,7 +86,7 @@ def main() -> None:
         steps, env = VARIANTS[name]
         preset = WALK if env is None else Preset(name=name, description=name, env=env, ppo=WALK.ppo,
                                                  total_timesteps=steps, checkpoints=4)
-        folder = Path(args.out) / name.replace(" ", "_").replace(",", "").replace("+", "plus")
+        folder = Path(args.out) / re.sub(r"[^A-Za-z0-9.-]+", "_", name.replace("+", "plus")).strip("_")
         if args.seed:
             folder = folder.with_name(f"{folder.name}-seed{args.seed}")
         result = train(preset, folder, steps=args.steps or preset.total_timesteps, seed=args.seed, progress_bar=False)

@@ -6,7 +6,8 @@ Run: ``python benchmarks/learning.py [--presets walk,quick] [--seeds 0,1,2] [--o
 the steps and wall time at which a deterministic checkpoint rollout first walked the preset's
 walking distance, the final evaluation (distance, fall rate, step frequency, foot slip,
 clearance over 3 episodes of 20 s) and PPO's fps (the median over rollouts; ``run_fps`` counts the
-checkpoints' rollouts and GIFs too); then medians per preset.
+checkpoints' rollouts and GIFs too); then medians per preset, and PPO fps against the median of
+the baseline's measurements (one before each preset's runs, one after the last).
 """
 
 from __future__ import annotations
@@ -65,10 +66,13 @@ def main() -> None:
     parser.add_argument("--baseline-steps", type=int, default=20_000)
     args = parser.parse_args()
 
-    fps_baseline = baseline_fps(args.baseline_steps)
-    print(f"SB3-default PPO on BipedalWalker-v3: {fps_baseline:,.0f} fps")
+    # The baseline is measured before each preset's runs and after the last: one 20k-step measurement
+    # moves by 10-40 % on a shared 2-core machine, so the ratios use the median of all of them.
+    baselines = []
     summary = {}
     for name in args.presets.split(","):
+        baselines.append(baseline_fps(args.baseline_steps))
+        print(f"SB3-default PPO on BipedalWalker-v3: {baselines[-1]:,.0f} fps")
         preset = get_preset(name)
         rows = []
         for seed in [int(s) for s in args.seeds.split(",")]:
@@ -86,18 +90,26 @@ def main() -> None:
                 "step_frequency_hz": round(final["step_frequency_hz"], 2),
                 "slip_cm_per_step": round(100 * final["foot_slip_m_per_step"], 1),
                 "clearance_cm": round(100 * final["swing_clearance_m"], 1),
-                "fps": round(fps), "fps_vs_bipedalwalker": round(fps / fps_baseline, 2), "run_fps": round(run_fps),
+                "fps": round(fps), "run_fps": round(run_fps),
             }
             rows.append(row)
             print(json.dumps(row))
         summary[name] = {
             "median_distance_m": statistics.median(r["distance_m"] for r in rows),
             "median_fall_rate": statistics.median(r["fall_rate"] for r in rows),
+            "median_slip_cm_per_step": statistics.median(r["slip_cm_per_step"] for r in rows),
+            "median_step_frequency_hz": statistics.median(r["step_frequency_hz"] for r in rows),
             "median_fps": statistics.median(r["fps"] for r in rows),
             "walked": sum(r["steps_to_walk"] is not None for r in rows),
             "runs": len(rows),
         }
-        print(f"{name}: " + json.dumps(summary[name]))
+    baselines.append(baseline_fps(args.baseline_steps))
+    print(f"SB3-default PPO on BipedalWalker-v3: {baselines[-1]:,.0f} fps")
+    baseline = statistics.median(baselines)
+    print(f"baseline: median {baseline:,.0f} fps of {', '.join(f'{b:,.0f}' for b in baselines)}")
+    for name, numbers in summary.items():
+        numbers["median_fps_vs_bipedalwalker"] = round(numbers["median_fps"] / baseline, 2)
+        print(f"{name}: " + json.dumps(numbers))
 
 
 if __name__ == "__main__":

@@ -141,15 +141,13 @@ CASE_REPORT = Preset(
 WALK_CHANGES: Tuple[Change, ...] = (
     Change("R_forward pays C_fwd = 8 per m/s of hip speed, and backward motion costs",
            "the paper's 20 per metre per step is 0.33 a step at 0.5 m/s against 6.5 for standing, and moving "
-           "backwards is free: the case-report policy balances and drifts backwards (-2.1 m in 20 s)"),
+           "backwards is free: the case-report policy balances and drifts backwards (-2.1 m in 20 s). With the "
+           "0.5 m/s line below, the paper's term walks at the line's pace: 3 seeds of walk with it made 10.9, 9.9 "
+           "and 10.0 m in 20 s (with this term: 10.5, 10.9 and 11.7 m)"),
     Change("the episode ends when the pelvis falls behind a line moving at 0.5 m/s (from t = 2 s)",
            "with gamma = 1, 600 steps of posture terms (about 6.5 each) make standing the safe optimum: every "
-           "variant without this constraint stood or froze in a split (0.8-3.2 m in 20 s)"),
-    Change("the episode ends when both feet are off the ground for 0.1 s",
-           "with a strong forward term the cheapest gait was leaping; a walk keeps a foot on the ground "
-           "(the case report: 'at each step, one foot should remain in contact with the ground'). The prototype's "
-           "finding (22.7 m of leaps 1 m high). With the rest of walk it does not matter: without it 3 seeds walked "
-           "10.6-11.7 m, as walk does (kept because the bundled policies were trained with it)"),
+           "variant without this line stood, shuffled or froze in a split (0.8-3.9 m in 20 s, walk without it "
+           "included)"),
     Change("actions are offsets (within 0.25 rad) from a reference walking pose that moves with a 0.9 Hz gait "
            "clock, tracked by position-controlled actuators; the clock is in the observation",
            "with torque actions the same constraints gave 3.7 m with every episode ended early; with free "
@@ -157,16 +155,16 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "let a foot drag (slip 18-20 cm a step); 0.15 rad had walked 1 m when stopped at 365k steps"),
     Change("all six joints are actuated and the moving leg follows the gait clock",
            "the reference moves the stance leg too (the stance hip carries the trunk over the foot), which "
-           "spring-held stance joints cannot do: with the stance leg on springs, walk fell in every episode after 0.7 m"),
+           "spring-held stance joints cannot do: with the stance leg on springs, walk fell in every evaluation episode"),
     Change("the case report's terms are evaluated on the stance leg, and its -10 'foot ahead of knee' is 0",
            "on the swing leg, R_foot and R_knee pay for keeping the swing foot low, and the -10 fires in every "
-           "normal swing and heel strike, where the knee extends before the foot lands. Measured effect so far: "
-           "faster learning (4.3 m at 200k steps against 1.3 m with the -10); at 600k steps, 3 seeds without it "
-           "walked as far with more slip (median 5.9 cm a step against 3.1) and less swing clearance (8.0 cm "
-           "against 10.6)"),
+           "normal swing and heel strike, where the knee extends before the foot lands. Measured: faster learning "
+           "(4.3 m at 200k steps against 1.3 m with the -10); at 600k steps, 3 seeds scored on the moving leg with "
+           "the -10 walked as far (10.7-12.7 m) with as little slip, but lifted the swing foot less (6.7-7.5 cm "
+           "against 9.2-14.7)"),
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
-           "without it the walker slid its push-off toe along the ground; at 10 per m/s seed 1 still slid "
-           "12 cm a step, at 20 the slip is 3.7-5.0 cm"),
+           "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
+           "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
 )
 
 WALK_ENV: Dict[str, Any] = {
@@ -174,7 +172,6 @@ WALK_ENV: Dict[str, Any] = {
                "foot_ahead_of_knee_penalty": 0.0},
     "reward_leg": "stance",
     "min_speed_mps": 0.5,
-    "flight_limit_s": 0.1,
     "action_mode": "residual",
     "residual_range_rad": 0.25,
     "alternate_legs": False,
