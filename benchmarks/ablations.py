@@ -21,15 +21,15 @@ from exo2d.train import train
 FORWARD = {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True}
 NO_KNEE_PENALTY = {**FORWARD, "foot_ahead_of_knee_penalty": 0.0}
 
-def _residual(**extra):
-    """walk as it was during the experiments before the leave-one-out ones (with a 0.1 s flight limit), with some
-    settings changed."""
-    return {**WALK.env, "flight_limit_s": 0.1, **extra}
-
-
 def _walk(**extra):
     """The walk preset's env with one change left out (or one setting changed)."""
     return {**WALK.env, **extra}
+
+
+def _residual(**extra):
+    """walk as it was during the experiments before the leave-one-out ones (with a 0.1 s flight limit), with some
+    settings changed."""
+    return _walk(flight_limit_s=0.1, **extra)
 
 
 VARIANTS = {
@@ -64,7 +64,7 @@ VARIANTS = {
     "walk, stance leg held by springs": (600_000, _walk(alternate_legs=True)),
     "walk, moving-leg terms with the -10": (600_000, _walk(reward_leg="moving", reward=FORWARD)),
     "walk without the 0.5 m/s line": (600_000, _walk(min_speed_mps=None)),
-    "walk without the slip penalty": (600_000, _walk(gait={"clock_hz": 0.9, "slip_weight": 0.0})),
+    "walk without the slip penalty": (600_000, _walk(gait={**WALK.env["gait"], "slip_weight": 0.0})),
     "walk with the paper's R_forward": (600_000, _walk(reward={"foot_ahead_of_knee_penalty": 0.0})),
     "walk": (None, None),
 }

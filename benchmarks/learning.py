@@ -67,7 +67,7 @@ def main() -> None:
     args = parser.parse_args()
 
     # The baseline is measured before each preset's runs and after the last: one 20k-step measurement
-    # moves by 10-40 % on a shared 2-core machine, so the ratios use the median of all of them.
+    # moved by 10-45 % on a shared 2-core machine, so the ratios use the median of all of them.
     baselines = []
     summary = {}
     for name in args.presets.split(","):
