@@ -23,12 +23,13 @@ exoskeleton's brake), which Pymunk solves with no Python cost per substep.
 from __future__ import annotations
 
 import math
-import signal
 from dataclasses import asdict, dataclass, replace
-from typing import Callable, List, NamedTuple, Sequence, Tuple
+from typing import Callable, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 import pymunk
+
+from .chipmunk import BodyReader, ContactReader, float_setter
 
 LEGS = ("left", "right")
 """Leg names, in the action's order."""
@@ -38,8 +39,6 @@ ACTION_NAMES = ("l_hip", "l_knee", "l_foot", "r_hip", "r_knee", "r_foot")
 """The case report's action vector, eq. (2)."""
 
 _BODY_GROUP = 1  # shapes sharing a ShapeFilter group never collide: no self-collision
-_CTRL_C = {signal.SIGINT}
-_CAN_DEFER_SIGNALS = hasattr(signal, "pthread_sigmask")  # POSIX; Windows has no signal masks
 
 
 DEFAULT_HEIGHT_M = 1.63
@@ -184,88 +183,36 @@ class Pose(NamedTuple):
 
 
 class BodyState(NamedTuple):
-    """One read of the whole body's kinematics (world frame, SI units)."""
+    """One read of the whole body's kinematics (world frame, SI units).
 
-    joints: np.ndarray
-    """(2, 3, 2): hip, knee and ankle (x, y) per leg."""
-    joint_angles: np.ndarray
-    """(6,): joint angles (rad), action order."""
-    joint_velocities: np.ndarray
-    """(6,): joint angular velocities (rad/s), action order."""
-    pelvis_position: np.ndarray
-    """(2,): pelvis centre (x, y)."""
+    The values are plain Python floats in (nested) lists, the numbers Pymunk
+    holds: the env's step works on a few dozen of them, where numpy's per-call
+    cost would outweigh the arithmetic. ``np.asarray(state.joints)`` gives the
+    (2, 3, 2) array; ``bodies`` is an array already.
+    """
+
+    joints: List[List[List[float]]]
+    """2 x 3 x 2: hip, knee and ankle (x, y) per leg."""
+    joint_angles: List[float]
+    """6: joint angles (rad), action order."""
+    joint_velocities: List[float]
+    """6: joint angular velocities (rad/s), action order."""
+    pelvis_position: List[float]
+    """2: pelvis centre (x, y)."""
     pelvis_angle: float
     """Pelvis angle (rad), wrapped to [-pi, pi)."""
-    pelvis_velocity: np.ndarray
-    """(2,): pelvis centre velocity (m/s)."""
+    pelvis_velocity: List[float]
+    """2: pelvis centre velocity (m/s)."""
     pelvis_angular_velocity: float
     """Pelvis angular velocity (rad/s)."""
     finite: bool
     """False when any body's state is NaN or infinite."""
     max_angular_speed: float
     """Angular speed of the fastest-spinning body (rad/s)."""
-    foot_angles: np.ndarray
-    """(2,): absolute angle of each foot (rad)."""
+    foot_angles: List[float]
+    """2: absolute angle of each foot (rad)."""
     bodies: np.ndarray
     """(7, 6): x, y (origin), angle, vx, vy (centre of mass) and angular velocity of every segment."""
-
-
-class BodyReader:
-    """Reads x, y, angle, vx, vy and angular velocity of some bodies of a space as a (n, 6) array.
-
-    Pymunk's ``pymunk.batch`` module reads every body of a space in one call
-    (about 6 us against 50 us property by property). It is marked experimental,
-    so if it is missing or its interface changed, the reader falls back to the
-    bodies' properties, with the same result. ``batch=False`` forces the fallback.
-    """
-
-    def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body], batch: bool = True) -> None:
-        self.space = space
-        self.bodies = list(bodies)
-        self._batch = None
-        if batch:
-            try:
-                self._setup_batch()
-                batched = self._read_batch()
-            except Exception:  # an interface we do not know: use the properties
-                self._batch = None
-            else:
-                if not np.array_equal(batched, self._read_properties()):
-                    self._batch = None
-
-    def _setup_batch(self) -> None:
-        import pymunk.batch as pb
-
-        fields = pb.BodyFields
-        flags = fields.BODY_ID | fields.POSITION | fields.ANGLE | fields.VELOCITY | fields.ANGULAR_VELOCITY
-        layout = pb.get_body_layout(flags)
-        buffer = pb.Buffer()
-        pb.get_space_bodies(self.space, flags, buffer)
-        ids = np.frombuffer(buffer.int_buf(), dtype=np.uintp).reshape(-1, layout.int_stride)[:, layout[fields.BODY_ID][0]]
-        rows = {body_id: row for row, body_id in enumerate(ids.tolist())}
-        columns = [layout[fields.POSITION][0], layout[fields.POSITION][0] + 1, layout[fields.ANGLE][0],
-                   layout[fields.VELOCITY][0], layout[fields.VELOCITY][0] + 1, layout[fields.ANGULAR_VELOCITY][0]]
-        # Flat positions of our bodies' six values in the float buffer (bodies are never added later).
-        index = np.array([[rows[body.id] * layout.float_stride + col for col in columns] for body in self.bodies])
-        self._batch = (pb, flags, buffer, index)
-
-    def _read_batch(self) -> np.ndarray:
-        pb, flags, buffer, index = self._batch
-        buffer.clear()
-        pb.get_space_bodies(self.space, flags, buffer)
-        return np.frombuffer(buffer.float_buf(), dtype=np.float64).take(index)
-
-    def _read_properties(self) -> np.ndarray:
-        return np.array([(*b.position, b.angle, *b.velocity, b.angular_velocity) for b in self.bodies])
-
-    @property
-    def batched(self) -> bool:
-        """Whether the fast ``pymunk.batch`` path is in use."""
-        return self._batch is not None
-
-    def read(self) -> np.ndarray:
-        """The bodies' x, y, angle, vx, vy and angular velocity, shape (n, 6)."""
-        return self._read_batch() if self._batch is not None else self._read_properties()
 
 
 def _rotate(v: Tuple[float, float], angle: float) -> pymunk.Vec2d:
@@ -282,6 +229,9 @@ class Biped:
         ground_height: the ground height under a point x, used to put the lowest
             point of the soles on the ground.
         x: initial pelvis x (m).
+        fast: read and command the bodies through ``exo2d.chipmunk``'s direct
+            Chipmunk calls; False uses Pymunk's public API (same numbers,
+            slower); None follows ``exo2d.chipmunk.FAST``.
     """
 
     def __init__(
@@ -291,6 +241,7 @@ class Biped:
         joint_angles: Sequence[float],
         ground_height: Callable[[float], float],
         x: float = 0.0,
+        fast: Optional[bool] = None,
     ) -> None:
         self.config = config
         c = config
@@ -318,6 +269,7 @@ class Biped:
         sole = -c.ankle_height
         foot_outline = [(-c.heel_length, sole), (c.toe_length, sole), (c.toe_length, sole + 0.03), (0.0, 0.0), (-c.heel_length, sole + 0.04)]
         self._foot_outline = np.array(foot_outline)
+        self._foot_vertices = [(float(x), float(y)) for x, y in foot_outline]
         angles = [float(a) for a in joint_angles]
         for leg in range(2):
             hip_angle, knee_angle, ankle_angle = angles[3 * leg: 3 * leg + 3]
@@ -367,13 +319,22 @@ class Biped:
                 self.motors.append(motor)
                 self.springs.append(spring)
                 self._joints.append((parent, child))
-        self._torques = [0.0] * 6
+        self._torques = [0.0] * 6  # what set_torques last commanded (NaN: set_servos drove the motor since)
+        self._max_forces = [0.0] * 6  # each motor's max_force now
         self._speeds = c.max_speeds.tolist()
         self._parents = np.array([self._bodies.index(p) for p, _ in self._joints])
         self._children = np.array([self._bodies.index(ch) for _, ch in self._joints])
+        self._links = list(zip(self._parents.tolist(), self._children.tolist()))  # (parent, child) rows per joint
+        self._foot_rows = [self._bodies.index(foot) for foot in self.feet]
         space.add(*self._bodies, *self._shapes, *constraints)
         self.space = space
-        self._reader = BodyReader(space, self._bodies)
+        self._reader = BodyReader(space, self._bodies, fast=fast)
+        self._contact_reader = ContactReader(self.feet, fast=fast)
+        self._set_max_force = [float_setter(m, "max_force", fast) for m in self.motors]
+        self._set_rate = [float_setter(m, "rate", fast) for m in self.motors]
+        self._set_rest_angle = [float_setter(s, "rest_angle", fast) for s in self.springs]
+        self._set_stiffness = [float_setter(s, "stiffness", fast) for s in self.springs]
+        self._set_damping = [float_setter(s, "damping", fast) for s in self.springs]
         self.masses = np.array([b.mass for b in self._bodies])
         self.moments = np.array([b.moment for b in self._bodies])
         self._centres = np.array([tuple(b.center_of_gravity) for b in self._bodies])
@@ -389,15 +350,16 @@ class Biped:
         actuator's speed, as BipedalWalker's motors are. The torque holds through
         every physics substep with no Python in the loop.
         """
+        cache = self._torques
         for j, torque in enumerate(torques):
-            previous = self._torques[j]
+            previous = cache[j]
             if torque != previous:
-                motor = self.motors[j]
-                motor.max_force = abs(torque)
+                self._set_max_force[j](abs(torque))
+                self._max_forces[j] = abs(torque)
                 if (torque >= 0) != (previous >= 0):
                     # SimpleMotor drives child.w - parent.w towards -rate.
-                    motor.rate = -self._speeds[j] if torque >= 0 else self._speeds[j]
-                self._torques[j] = torque
+                    self._set_rate[j](-self._speeds[j] if torque >= 0 else self._speeds[j])
+                cache[j] = torque
 
     def set_servos(self, rates: Sequence[float], max_torques: Sequence[float]) -> None:
         """Drive each joint at angular velocity ``rates`` (rad/s, action order) with at most ``max_torques`` (N m).
@@ -406,9 +368,10 @@ class Biped:
         sets the rate from the angle error every control step.
         """
         for j, (rate, limit) in enumerate(zip(rates, max_torques)):
-            motor = self.motors[j]
-            motor.rate = -float(rate)  # SimpleMotor drives child.w - parent.w towards -rate
-            motor.max_force = float(limit)
+            self._set_rate[j](-float(rate))  # SimpleMotor drives child.w - parent.w towards -rate
+            if limit != self._max_forces[j]:
+                self._set_max_force[j](float(limit))
+                self._max_forces[j] = limit
             self._torques[j] = math.nan  # the torque cache no longer describes the motor
 
     def hold(self, leg: int, angles: Sequence[float], stiffness: Sequence[float], damping: Sequence[float]) -> None:
@@ -417,46 +380,48 @@ class Biped:
         ``stiffness`` (N m/rad) and ``damping`` (N m s/rad) are given per joint.
         """
         for j in range(3):
-            spring = self.springs[3 * leg + j]
-            spring.rest_angle = float(angles[j])
-            spring.stiffness = float(stiffness[j])
-            spring.damping = float(damping[j])
+            k = 3 * leg + j
+            self._set_rest_angle[k](float(angles[j]))
+            self._set_stiffness[k](float(stiffness[j]))
+            self._set_damping[k](float(damping[j]))
 
     def release(self, leg: int) -> None:
         """Stop holding leg ``leg``: its joints move only under their motors."""
-        for j in range(3):
-            spring = self.springs[3 * leg + j]
-            spring.stiffness = 0.0
-            spring.damping = 0.0
+        for k in range(3 * leg, 3 * leg + 3):
+            self._set_stiffness[k](0.0)
+            self._set_damping[k](0.0)
 
     # -- read-outs ---------------------------------------------------------------------------
 
     def state(self) -> BodyState:
         """Read every body once and derive the joints' positions, angles and velocities."""
         raw = self._reader.read()  # (7, 6): x, y, angle, vx, vy, angular velocity
-        velocity = raw[0, 3:5]
-        finite = bool(np.isfinite(raw).all())
-        angle, angular_velocity = raw[:, 2], raw[:, 5]
+        rows = raw.tolist()
+        finite = math.isfinite(sum(map(sum, rows))) or bool(np.isfinite(raw).all())  # a finite sum has no NaN or inf
+        pelvis = rows[0]
+        # Thigh, shank and foot origins are at the hip, the knee and the ankle.
+        left, right = [[row[0:2] for row in rows[1:4]], [row[0:2] for row in rows[4:7]]]
         return BodyState(
-            # Thigh, shank and foot origins are at the hip, the knee and the ankle.
-            joints=raw[1:, 0:2].reshape(2, 3, 2),
-            joint_angles=angle[self._children] - angle[self._parents],
-            joint_velocities=angular_velocity[self._children] - angular_velocity[self._parents],
-            pelvis_position=raw[0, 0:2],
-            pelvis_angle=float((angle[0] + math.pi) % (2 * math.pi) - math.pi),
-            pelvis_velocity=velocity,
-            pelvis_angular_velocity=float(angular_velocity[0]),
+            joints=[left, right],
+            joint_angles=[rows[child][2] - rows[parent][2] for parent, child in self._links],
+            joint_velocities=[rows[child][5] - rows[parent][5] for parent, child in self._links],
+            pelvis_position=pelvis[0:2],
+            pelvis_angle=(pelvis[2] + math.pi) % (2 * math.pi) - math.pi,
+            pelvis_velocity=pelvis[3:5],
+            pelvis_angular_velocity=pelvis[5],
             finite=finite,
-            max_angular_speed=float(np.abs(angular_velocity).max()) if finite else math.inf,
-            foot_angles=angle[[3, 6]],
+            max_angular_speed=max([abs(row[5]) for row in rows]) if finite else math.inf,
+            foot_angles=[rows[row][2] for row in self._foot_rows],
             bodies=raw,
         )
 
-    def sole_heights(self, state: BodyState) -> np.ndarray:
-        """World height of each foot's lowest point (m) in ``state``, shape (2,)."""
-        xs, ys = self._foot_outline[:, 0], self._foot_outline[:, 1]
-        sin, cos = np.sin(state.foot_angles), np.cos(state.foot_angles)
-        return state.joints[:, 2, 1] + (sin[:, None] * xs + cos[:, None] * ys).min(axis=1)
+    def sole_heights(self, state: BodyState) -> List[float]:
+        """World height of each foot's lowest point (m) in ``state``, left and right."""
+        heights = []
+        for leg, angle in zip(state.joints, state.foot_angles):
+            sin, cos = math.sin(angle), math.cos(angle)
+            heights.append(leg[2][1] + min([sin * x + cos * y for x, y in self._foot_vertices]))
+        return heights
 
     def centres_of_mass(self, state: BodyState) -> np.ndarray:
         """World centre of mass of every segment in ``state``, shape (7, 2)."""
@@ -469,7 +434,7 @@ class Biped:
         """World (heel x, toe x) of each foot's sole in ``state``, shape (2, 2)."""
         heel, toe = self._foot_outline[0], self._foot_outline[1]
         sin, cos = np.sin(state.foot_angles), np.cos(state.foot_angles)
-        ankle_x = state.joints[:, 2, 0]
+        ankle_x = np.asarray(state.joints)[:, 2, 0]
         return np.stack([ankle_x + cos * heel[0] - sin * heel[1], ankle_x + cos * toe[0] - sin * toe[1]], axis=1)
 
     def motor_impulses(self) -> List[float]:
@@ -480,36 +445,16 @@ class Biped:
         """Joint angles (rad) in the action's order, shape (6,)."""
         return np.array([child.angle - parent.angle for parent, child in self._joints])
 
-    def foot_contacts(self) -> Tuple[np.ndarray, np.ndarray]:
-        """Per foot (left, right): 1.0 where it touches the ground, and its slip speed (m/s).
+    def foot_contacts(self) -> Tuple[List[float], List[float]]:
+        """Per foot (left, right): 1.0 where it touches the ground (else 0.0), and its slip speed (m/s).
 
         The slip speed is the mean horizontal speed of the sole at its contact
         points: rolling over the heel or the toe does not slip, sliding does.
         """
-        contacts = np.zeros(2)
-        slip = np.zeros(2)
-        # Pymunk calls ``collect`` from C, where an exception (a Ctrl-C's KeyboardInterrupt)
-        # would be printed and dropped: Ctrl-C waits until the readout is done.
-        mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C) if _CAN_DEFER_SIGNALS else None
-        try:
-            for leg, foot in enumerate(self.feet):
-                speeds: List[float] = []
-
-                def collect(arbiter: pymunk.Arbiter) -> None:
-                    for point in arbiter.contact_point_set.points:
-                        speeds.append(abs(foot.velocity_at_world_point(point.point_a).x))
-
-                foot.each_arbiter(collect)
-                if speeds:
-                    contacts[leg] = 1.0
-                    slip[leg] = sum(speeds) / len(speeds)
-        finally:
-            if mask is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-        return contacts, slip
+        return self._contact_reader.read()
 
     def pose(self) -> Pose:
         """The world outline of every segment, for drawing."""
         feet = np.array([[shape.body.local_to_world(v) for v in shape.get_vertices()] for shape in self.foot_shapes])
         pelvis = np.array([self.pelvis.local_to_world(v) for v in self._shapes[0].get_vertices()])
-        return Pose(self.state().joints, feet, pelvis)
+        return Pose(np.asarray(self.state().joints), feet, pelvis)

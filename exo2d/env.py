@@ -14,10 +14,11 @@ from gymnasium import spaces
 
 from .activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, activity_of_label
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
+from .chipmunk import SpaceStepper
 from .har_reward import (HAR_TERM_NAMES, HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
                          support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
-from .shaping import GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
+from .shaping import GaitConfig, r_imitation, r_slip, reference_leg, reference_pose, swing_leg
 from .terrain import Course, Terrain
 
 ACTION_MODES = ("torque", "position", "residual")
@@ -291,14 +292,21 @@ class Exo2DEnv(gym.Env):
         self.observation_space = self._observation_bounds()
         self._dt = 1.0 / config.physics_hz
         self._control_dt = 1.0 / config.control_hz
+        self._substeps = config.substeps
+        self._standing_hip_height = config.body.standing_hip_height
+        self._max_steps = config.max_episode_steps
         self._max_torques = config.body.max_torques
         self._max_speeds = config.body.max_speeds
         self._ranges = config.body.joint_ranges
         actuated = [1.0 if joint in config.stance_actuated else 0.0 for joint in JOINTS]
         self._leg_mask = np.array([[1, 1, 1, *actuated], [*actuated, 1, 1, 1]], dtype=np.float64)
+        # Torque limits per joint with the left leg moving, the right leg moving, and both (no alternation).
+        self._torque_limits = [(self._max_torques * mask).tolist() for mask in (*self._leg_mask, 1.0)]
+        self._max_speed_list = self._max_speeds.tolist()
+        self._range_list = self._ranges.tolist()
         held = np.array([0.0 if joint in config.stance_actuated else 1.0 for joint in JOINTS])
-        self._stance_stiffness = tuple(np.array(config.stance_stiffness) * held)
-        self._stance_damping = tuple(np.array(config.stance_damping) * held)
+        self._stance_stiffness = tuple((np.array(config.stance_stiffness) * held).tolist())
+        self._stance_damping = tuple((np.array(config.stance_damping) * held).tolist())
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
         self.biped: Optional[Biped] = None
@@ -334,6 +342,7 @@ class Exo2DEnv(gym.Env):
         self.course: Course = terrain.course(self.np_random)
         self.course.add_to(self.space)
         self.biped = Biped(self.space, c.body, angles, self.course.height_at)
+        self._stepper = SpaceStepper(self.space)
         self._required_m = -c.min_speed_mps * c.min_speed_grace_s if c.min_speed_mps is not None else 0.0
         self._x0 = self.biped.pelvis.position.x
         self._time = 0.0
@@ -346,14 +355,14 @@ class Exo2DEnv(gym.Env):
         if c.alternate_legs:
             stance = 1 - self._moving
             self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
-        self._positions = self._reward_frame(self._state.joints)
-        self._contacts, self._slip = self.biped.foot_contacts()
+        self._set_positions(self._state.joints)
+        self._read_contacts()
         self._last_terms = {name: 0.0 for name in self._term_names()}
         self._measures: Dict[str, float] = {}
         self._last_obs = self._observation()
         info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
-                "physics_blowup": False, "time": 0.0, "foot_contacts": self._contacts.copy(),
-                "foot_slip_speed": self._slip.copy(), "ankles": self._state.joints[:, 2].copy(),
+                "physics_blowup": False, "time": 0.0, "foot_contacts": np.array(self._contacts),
+                "foot_slip_speed": np.array(self._slip), "ankles": np.array([leg[2] for leg in self._state.joints]),
                 "sole_heights": self._sole_heights()}
         if c.activity.enabled:
             info.update(activity=self._activity, activity_label=self._label)
@@ -364,39 +373,43 @@ class Exo2DEnv(gym.Env):
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         if self.biped is None:
             raise RuntimeError("call reset() before step()")
-        a = self._check_action(action)
+        action = self._check_action(action)
         c = self.config
         moving = self._moving
-        mask = self._leg_mask[moving] if c.alternate_legs else 1.0
+        # The moving leg's share of each joint's torque limit: 1 or 0 with leg alternation, else all 1.
+        limits = self._torque_limits[moving] if c.alternate_legs else self._torque_limits[2]
+        # Plain floats, joint by joint: on six numbers numpy's per-call cost outweighs the arithmetic.
         if c.action_mode == "torque":
-            self.biped.set_torques((a * self._max_torques * mask).tolist())
+            self.biped.set_torques([a * limit for a, limit in zip(action, limits)])
         else:
-            low, high = self._ranges[:, 0], self._ranges[:, 1]
-            if c.action_mode == "position":
-                target = low + (a + 1.0) * 0.5 * (high - low)
-            else:  # residual: around the reference pose of the coming step
+            if c.action_mode == "position":  # the action spans each joint's range
+                target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._range_list)]
+            else:  # residual: around the reference pose of the coming step, within each joint's range
                 phase = (self._time + self._control_dt) * c.gait.clock_hz
-                target = np.clip(reference_pose(phase, c.gait.stance_fraction) + a * c.residual_range_rad, low, high)
-            rates = np.clip(c.servo_gain * (target - self._state.joint_angles), -self._max_speeds, self._max_speeds)
-            self.biped.set_servos(rates.tolist(), (self._max_torques * mask).tolist())
+                reference = reference_leg(phase, c.gait.stance_fraction) + reference_leg(phase + 0.5, c.gait.stance_fraction)
+                target = [min(max(q + a * c.residual_range_rad, low), high)
+                          for q, a, (low, high) in zip(reference, action, self._range_list)]
+            rates = [min(max(c.servo_gain * (q_target - q), -speed), speed)
+                     for q_target, q, speed in zip(target, self._state.joint_angles, self._max_speed_list)]
+            self.biped.set_servos(rates, limits)
         scored = moving if c.reward_leg == "moving" else 1 - moving
-        hip_prev_x = float(self._positions[scored, 0, 0])
+        hip_prev_x = self._points[scored][0][0]
         impulses = None
         if c.measures_effort:
-            impulses = np.empty((c.substeps, 6))
-            for k in range(c.substeps):
-                self.space.step(self._dt)
+            impulses = np.empty((self._substeps, 6))
+            for k in range(self._substeps):
+                self._stepper.step(self._dt)
                 impulses[k] = self.biped.motor_impulses()
         else:
-            for _ in range(c.substeps):
-                self.space.step(self._dt)
+            self._stepper.step(self._dt, self._substeps)
         self._time = (self._steps + 1) * self._control_dt
         self._steps += 1
         self._swing_time += self._control_dt
-        truncated = self._steps >= c.max_episode_steps
+        truncated = self._steps >= self._max_steps
 
         state = self.biped.state()
-        speed2 = state.pelvis_velocity[0] ** 2 + state.pelvis_velocity[1] ** 2 if state.finite else math.inf
+        vx, vy = state.pelvis_velocity
+        speed2 = vx ** 2 + vy ** 2 if state.finite else math.inf
         if speed2 > c.max_body_speed ** 2 or state.max_angular_speed > c.max_angular_speed:
             self._last_terms = {name: 0.0 for name in self._last_terms}
             info = self._info(moving, fell=False, blowup=True)
@@ -404,13 +417,13 @@ class Exo2DEnv(gym.Env):
         previous_state = self._state
         self._state = state
         self._world_soles = self.biped.sole_heights(state)  # for info and the ZMP's ground line
-        self._positions = self._reward_frame(state.joints)
-        self._contacts, self._slip = self.biped.foot_contacts()
+        self._set_positions(state.joints)
+        self._read_contacts()
         emphasis = c.activity.emphasis_of(self._activity) if self._activity is not None else None
         speed_emphasis = emphasis.speed if emphasis is not None else 1.0
         terms: Dict[str, float] = {}
         if c.reward_model != "har":
-            p = self._positions.tolist()
+            p = self._points
             leg = p[scored]
             terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward, self._control_dt).as_dict()
             if emphasis is not None:
@@ -428,14 +441,14 @@ class Exo2DEnv(gym.Env):
                     c.har_reward, speed_emphasis, emphasis.stability if emphasis is not None else 1.0))
         self._last_terms = terms
         reward = float(sum(terms.values()))
-        self._airborne_s = 0.0 if self._contacts.any() else self._airborne_s + self._control_dt
+        self._airborne_s = 0.0 if self._contacts_down else self._airborne_s + self._control_dt
         self._update_moving_leg()
         if self._time >= self._next_activity_s - 1e-9:
             self._draw_next_activity()
         obs = self._observation()
         self._last_obs = obs
-        pelvis_height = obs[12]
-        tilt = abs(math.degrees(obs[13]))
+        pelvis_height, pelvis_angle = obs[12:14].tolist()
+        tilt = abs(math.degrees(pelvis_angle))
         fell = bool(pelvis_height < c.fall_height or tilt > c.fall_tilt_deg)
         flight = c.flight_limit_s is not None and self._airborne_s >= c.flight_limit_s - 1e-9
         if c.min_speed_mps is not None:  # the line moves at min_speed_mps times the activity's speed emphasis
@@ -477,7 +490,7 @@ class Exo2DEnv(gym.Env):
     @property
     def distance(self) -> float:
         """Pelvis x progress since reset (m)."""
-        return 0.0 if self.biped is None else float(self._state.pelvis_position[0] - self._x0)
+        return 0.0 if self.biped is None else self._state.pelvis_position[0] - self._x0
 
     def joint_positions(self) -> np.ndarray:
         """Hip, knee and foot (ankle) (x, y) of the left and right leg in the reward frame, shape (2, 3, 2).
@@ -487,7 +500,7 @@ class Exo2DEnv(gym.Env):
         """
         if self.biped is None:
             raise RuntimeError("call reset() before joint_positions()")
-        return self._positions.copy()
+        return np.array(self._points)
 
     @property
     def last_reward_terms(self) -> Dict[str, float]:
@@ -499,9 +512,12 @@ class Exo2DEnv(gym.Env):
         """The leg the next action drives ("left" or "right")."""
         return LEGS[self._moving]
 
-    def _check_action(self, action: Any) -> np.ndarray:
-        if isinstance(action, np.ndarray) and action.shape == (6,) and np.isfinite(action).all():
-            return np.clip(action, -1.0, 1.0).astype(np.float64)
+    def _check_action(self, action: Any) -> List[float]:
+        """The action as 6 floats clipped to [-1, 1]; ValueError naming the problem if it is not 6 finite numbers."""
+        if isinstance(action, np.ndarray) and action.shape == (6,) and action.dtype.kind == "f":
+            values = action.tolist()
+            if math.isfinite(sum(values)):  # a finite sum has no NaN or inf in it
+                return [-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values]
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -511,18 +527,22 @@ class Exo2DEnv(gym.Env):
         if not np.all(np.isfinite(a)):
             bad = [f"{ACTION_NAMES[i]}={a[i]}" for i in np.flatnonzero(~np.isfinite(a))]
             raise ValueError(f"action must be finite, got {', '.join(bad)}")
-        return np.clip(a, -1.0, 1.0)
+        return np.clip(a, -1.0, 1.0).tolist()
 
     def _sole_heights(self) -> np.ndarray:
         """Height of each sole's lowest point above the ground under its ankle (m)."""
-        ankles = self._state.joints[:, 2]
-        ground = np.array([self.course.height_at(float(x)) for x in ankles[:, 0]])
-        return self._world_soles - ground
+        return np.array([sole - self.course.height_at(leg[2][0]) for sole, leg in zip(self._world_soles, self._state.joints)])
 
-    def _reward_frame(self, world: np.ndarray) -> np.ndarray:
-        """World joint positions to the reward frame (y = 0 at the standing hip height)."""
-        ground = self.course.height_at(0.5 * float(world[0, 0, 0] + world[1, 0, 0]))
-        return world - (0.0, ground + self.config.body.standing_hip_height)
+    def _read_contacts(self) -> None:
+        """Which feet touch the ground, and how fast they slip there."""
+        self._contacts, self._slip = self.biped.foot_contacts()
+        self._contacts_down = any(self._contacts)
+
+    def _set_positions(self, joints: List[List[List[float]]]) -> None:
+        """Store the joints (2 x 3 x (x, y), world) in the reward frame, where y = 0 is the standing hip height."""
+        ground = self.course.height_at(0.5 * (joints[0][0][0] + joints[1][0][0]))
+        offset = ground + self._standing_hip_height
+        self._points = [[[x, y - offset] for x, y in leg] for leg in joints]
 
     def _update_moving_leg(self) -> None:
         """Decide, at this step boundary, which leg the next action drives."""
@@ -535,11 +555,11 @@ class Exo2DEnv(gym.Env):
         elif c.switch_rule == "clock":
             switch = swing_leg(self._time * c.gait.clock_hz, c.gait.stance_fraction) != self._moving
         else:
-            p = self._positions
+            p = self._points
             landed = (
                 self._swing_time >= c.min_swing_s - 1e-9
                 and self._contacts[self._moving] > 0
-                and p[self._moving, 2, 0] > p[stance, 2, 0] + c.touchdown_ahead_m
+                and p[self._moving][2][0] > p[stance][2][0] + c.touchdown_ahead_m
             )
             switch = landed or self._swing_time >= c.max_swing_s - 1e-9
         if switch:
@@ -554,27 +574,29 @@ class Exo2DEnv(gym.Env):
     def _observation(self) -> np.ndarray:
         c = self.config
         st = self._state
-        positions = self._positions
-        pelvis_height = 0.5 * (positions[0, 0, 1] + positions[1, 0, 1])
-        obs = np.empty(len(self.observation_names), dtype=np.float32)
-        obs[0:12] = (positions - (st.pelvis_position[0], pelvis_height)).reshape(-1)
-        obs[12:17] = (pelvis_height, st.pelvis_angle, st.pelvis_velocity[0], st.pelvis_velocity[1], st.pelvis_angular_velocity)
-        obs[17:23] = st.joint_angles
-        obs[23:29] = st.joint_velocities
-        obs[29:31] = self._contacts
+        (hip_l, knee_l, foot_l), (hip_r, knee_r, foot_r) = self._points
+        pelvis_x = st.pelvis_position[0]
+        pelvis_height = 0.5 * (hip_l[1] + hip_r[1])
+        values = [hip_l[0] - pelvis_x, hip_l[1] - pelvis_height, knee_l[0] - pelvis_x, knee_l[1] - pelvis_height,
+                  foot_l[0] - pelvis_x, foot_l[1] - pelvis_height, hip_r[0] - pelvis_x, hip_r[1] - pelvis_height,
+                  knee_r[0] - pelvis_x, knee_r[1] - pelvis_height, foot_r[0] - pelvis_x, foot_r[1] - pelvis_height,
+                  pelvis_height, st.pelvis_angle, *st.pelvis_velocity, st.pelvis_angular_velocity]
+        values += st.joint_angles
+        values += st.joint_velocities
+        values += self._contacts
         if c.alternate_legs:
-            obs[31:33] = (1.0, 0.0) if self._moving == 0 else (0.0, 1.0)
+            values += (1.0, 0.0) if self._moving == 0 else (0.0, 1.0)
         else:
-            obs[31:33] = 1.0
-        obs[33] = max(0.0, 1.0 - self._steps / c.max_episode_steps)
+            values += (1.0, 1.0)
+        values.append(max(0.0, 1.0 - self._steps / self._max_steps))
         if c.gait.enabled:
             angle = 2 * math.pi * self._time * c.gait.clock_hz
-            obs[34:36] = (math.sin(angle), math.cos(angle))
+            values += (math.sin(angle), math.cos(angle))
         if c.activity.one_hot:
-            n = len(ACTIVITIES)
-            obs[-n:] = 0.0
-            obs[len(obs) - n + ACTIVITIES.index(self._label)] = 1.0
-        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
+            values += [1.0 if name == self._label else 0.0 for name in ACTIVITIES]
+        obs = np.array(values, dtype=np.float32)
+        np.maximum(obs, self._obs_low, out=obs)  # clip to the bounds (np.clip is slower on small arrays)
+        return np.minimum(obs, self._obs_high, out=obs)
 
     def _observation_bounds(self) -> spaces.Box:
         """Finite bounds of every observation entry (values beyond them are clipped)."""
@@ -615,7 +637,8 @@ class Exo2DEnv(gym.Env):
         """
         n = len(impulses)
         fraction = (np.arange(1, n + 1) / n)[:, None]
-        speeds = start_velocities + fraction * (self._state.joint_velocities - start_velocities)
+        start = np.asarray(start_velocities)
+        speeds = start + fraction * (np.asarray(self._state.joint_velocities) - start)
         return float(np.abs(impulses * speeds).sum())
 
     def _measure(self, previous, work: float) -> Dict[str, float]:
@@ -630,7 +653,7 @@ class Exo2DEnv(gym.Env):
         spans = b.sole_spans(self._state)
         base = support_base([tuple(spans[leg]) for leg in down])
         soles = self._world_soles
-        ground_y = float(min(soles[leg] for leg in down)) if down else float(soles.min())
+        ground_y = min(soles[leg] for leg in down) if down else min(soles)
         zmp = zero_moment_point(b.centres_of_mass(self._state), accelerations, b.masses, b.moments,
                                 angular_accelerations, ground_y)
         return {
@@ -664,7 +687,7 @@ class Exo2DEnv(gym.Env):
             raise ValueError("set_activity() needs an env made with activity=ActivityConfig(activity=...)")
         activity = activity_of_label(activity)
         if TERRAIN_OF[activity] != self.course.kind:
-            front = float(self._state.joints[:, 2, 0].max()) + self.config.activity.terrain_lead_m
+            front = max(leg[2][0] for leg in self._state.joints) + self.config.activity.terrain_lead_m
             self.course.switch(TERRAIN_OF[activity], max(front, self.course.sections[-1].x0 + 1e-3))
         self._activity = activity
         self.set_label(label if label is not None else activity)
@@ -689,11 +712,10 @@ class Exo2DEnv(gym.Env):
         return self._activity
 
     def _info(self, moving: int, fell: bool, blowup: bool) -> Dict[str, Any]:
-        extra: Dict[str, Any] = dict(self._measures)
+        info: Dict[str, Any] = dict(self._measures)
         if self._activity is not None:
-            extra.update(activity=self._activity, activity_label=self._label)
-        return {
-            **extra,
+            info.update(activity=self._activity, activity_label=self._label)
+        info.update({
             "reward_terms": dict(self._last_terms),
             "moving_leg": LEGS[moving],
             "next_moving_leg": LEGS[self._moving],
@@ -701,11 +723,12 @@ class Exo2DEnv(gym.Env):
             "fell": fell,
             "physics_blowup": blowup,
             "time": self._time,
-            "foot_contacts": self._contacts.copy(),
-            "foot_slip_speed": self._slip.copy(),
-            "ankles": self._state.joints[:, 2].copy(),
+            "foot_contacts": np.array(self._contacts),
+            "foot_slip_speed": np.array(self._slip),
+            "ankles": np.array([leg[2] for leg in self._state.joints]),
             "sole_heights": self._sole_heights(),
-        }
+        })
+        return info
 
 
 __all__ = ["Exo2DEnv", "EnvConfig", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names"]

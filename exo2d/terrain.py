@@ -172,7 +172,8 @@ class Course:
 
     def height_at(self, x: float) -> float:
         """Surface height (m) under the point ``x``."""
-        return self._section_at(x).height_at(x, self.terrain)
+        section = self._section_at(x)
+        return section.y0 if section.kind == "flat" else section.height_at(x, self.terrain)
 
     def _ends(self) -> List[float]:
         return [s.x0 for s in self.sections[1:]] + [self.terrain.x_max]

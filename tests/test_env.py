@@ -11,6 +11,7 @@ import pymunk
 import pytest
 
 import exo2d
+from exo2d import chipmunk
 from exo2d.body import Biped, BodyConfig
 from exo2d.env import Exo2DEnv, observation_names
 from exo2d.reward import GROUND_POS, reward_terms
@@ -381,25 +382,42 @@ class _CtrlC(Exception):
     pass
 
 
-@pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="no signal masks on this platform")
-def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch):
+@pytest.mark.parametrize("fast", [True, False], ids=["direct-chipmunk", "public-pymunk"])
+def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch, fast):
     """Pymunk calls the contact readout from C, which prints and drops exceptions: a Ctrl-C must come out after it."""
-    env = Exo2DEnv()
-    env.reset(seed=0)
-    env.step(np.zeros(6))  # both feet on the ground
-    original = pymunk.Body.velocity_at_world_point
+    if not fast and not hasattr(signal, "pthread_sigmask"):
+        pytest.skip("the public-API readout defers Ctrl-C with signal masks, which this platform lacks")
+    monkeypatch.setattr(chipmunk, "FAST", fast)
     sent = []
 
-    def ctrl_c_once(body, point):
+    def send_ctrl_c_once():
         if not sent:
             sent.append(True)
             os.kill(os.getpid(), signal.SIGINT)
-        return original(body, point)
+
+    if fast:  # the cffi callback that collects each contact
+        collect = chipmunk.ContactReader._collect
+
+        def ctrl_c_once(self, *args):
+            send_ctrl_c_once()
+            return collect(self, *args)
+
+        monkeypatch.setattr(chipmunk.ContactReader, "_collect", ctrl_c_once)
+    else:  # Pymunk's each_arbiter callback reads the sole's speed at each contact
+        original = pymunk.Body.velocity_at_world_point
+
+        def ctrl_c_once(body, point):
+            send_ctrl_c_once()
+            return original(body, point)
+
+        monkeypatch.setattr(pymunk.Body, "velocity_at_world_point", ctrl_c_once)
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    assert env.biped._contact_reader.fast is fast
 
     def interrupt(signum, frame):
         raise _CtrlC
 
-    monkeypatch.setattr(pymunk.Body, "velocity_at_world_point", ctrl_c_once)
     previous = signal.signal(signal.SIGINT, interrupt)
     try:
         with pytest.raises(_CtrlC):
@@ -408,3 +426,39 @@ def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch):
     finally:
         signal.signal(signal.SIGINT, previous)
     assert sent
+
+
+def test_the_direct_chipmunk_paths_are_in_use():
+    """The fast readers, setters and stepper of exo2d.chipmunk work with the installed Pymunk (else the env is ~1.6x slower)."""
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    assert env.biped._reader.fast and env.biped._contact_reader.fast and env._stepper.fast
+    assert all(isinstance(setter.func, type(chipmunk._lib.cpSpaceStep)) for setter in env.biped._set_rate)
+
+
+def _episode_record(env, seed, steps, scale):
+    rng = np.random.default_rng(seed)
+    record = [env.reset(seed=seed)]
+    for _ in range(steps):
+        step = env.step(rng.uniform(-scale, scale, 6).astype(np.float32))
+        record.append(step)
+        if step[2] or step[3]:
+            record.append(env.reset(seed=seed + 1))
+    return repr(record)  # floats in full precision, arrays and dicts included
+
+
+@pytest.mark.parametrize("options", [{}, {"preset": "walk"}, {"action_mode": "position", "measure_effort": True},
+                                     {"alternate_legs": False, "switch_rule": "touchdown"}],
+                         ids=["case-report", "walk", "position-effort", "touchdown"])
+def test_the_direct_chipmunk_paths_give_exactly_the_public_apis_numbers(monkeypatch, options):
+    from exo2d.presets import get_preset
+
+    options = dict(options)
+    config = get_preset(options.pop("preset")).env_config() if "preset" in options else None
+    records = []
+    for fast in (True, False):
+        monkeypatch.setattr(chipmunk, "FAST", fast)
+        env = Exo2DEnv(config=config, **options)
+        records.append(_episode_record(env, seed=5, steps=150, scale=0.5))
+        assert env.biped._reader.fast is fast and env.biped._contact_reader.fast is fast and env._stepper.fast is fast
+    assert records[0] == records[1]

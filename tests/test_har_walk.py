@@ -117,7 +117,7 @@ def test_reset_picks_the_terrain_of_the_activity():
 def test_set_activity_lays_the_new_ground_ahead_of_the_front_foot():
     env = activity_env()
     env.reset(seed=0)
-    front = float(np.max(env.biped.state().joints[:, 2, 0]))
+    front = float(np.max(np.asarray(env.biped.state().joints)[:, 2, 0]))
     env.set_activity("stairs_up")
     start = env.course.sections[-1].x0
     assert start == pytest.approx(front + env.config.activity.terrain_lead_m)

@@ -1,0 +1,247 @@
+"""Fast paths into the Chipmunk library under Pymunk, for the env's inner loop.
+
+Pymunk wraps every Chipmunk call in Python (a property setter, a ``Space.step``
+that also runs bookkeeping, an ``Arbiter`` object per contact). An env step
+makes dozens of such calls, and their wrapping cost more than the physics
+itself. Each reader, setter and stepper here calls Chipmunk directly through
+Pymunk's own cffi ``lib`` and gives exactly the numbers the public API gives.
+
+They use Pymunk internals (the ``_space``, ``_body`` and ``_constraint``
+pointers, the experimental ``pymunk.batch`` module), so each one checks at
+construction that it can, and otherwise falls back to the public API with the
+same result. ``fast=False``, or ``exo2d.chipmunk.FAST = False`` before an env's
+``reset``, forces the fallback (the tests compare the two).
+"""
+
+from __future__ import annotations
+
+import signal
+from functools import lru_cache, partial
+from typing import Any, Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+import pymunk
+
+try:
+    from pymunk._chipmunk import ffi as _ffi, lib as _lib
+except ImportError:  # a Pymunk without its cffi module where we expect it: public API only
+    _ffi = _lib = None
+
+FAST = True
+"""Whether readers, setters and steppers made with ``fast=None`` call Chipmunk directly where they can."""
+
+_CTRL_C = {signal.SIGINT}
+_CAN_DEFER_SIGNALS = hasattr(signal, "pthread_sigmask")  # POSIX; Windows has no signal masks
+
+
+class BodyReader:
+    """Reads x, y, angle, vx, vy and angular velocity of some bodies of a space as a (n, 6) array.
+
+    Pymunk's ``pymunk.batch`` module reads every body of a space in one call
+    (about 3 us against 50 us property by property). Where it is missing or
+    reads something else than the properties, the reader uses the properties.
+    """
+
+    _verified: Optional[bool] = None  # whether pymunk.batch reads what the properties read (checked once)
+
+    def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
+        self.space = space
+        self.bodies = list(bodies)
+        self._batch: Optional[Tuple[Any, ...]] = None
+        if _fast(fast) and BodyReader._verified is not False:
+            try:
+                self._setup_batch()
+                batched = self._read_batch()
+            except Exception:  # an interface we do not know: use the properties
+                self._batch = None
+                BodyReader._verified = False
+            else:
+                if BodyReader._verified is None:
+                    BodyReader._verified = bool(np.array_equal(batched, self._read_properties()))
+                if not BodyReader._verified:
+                    self._batch = None
+
+    @staticmethod
+    @lru_cache(maxsize=None)
+    def _layout() -> Tuple[Any, int, int, int, np.ndarray]:
+        """pymunk.batch's flags for our fields, the float and int strides, the id's column, our six float columns."""
+        import pymunk.batch as pb
+
+        fields = pb.BodyFields
+        flags = fields.BODY_ID | fields.POSITION | fields.ANGLE | fields.VELOCITY | fields.ANGULAR_VELOCITY
+        layout = pb.get_body_layout(flags)
+        columns = np.array([layout[fields.POSITION][0], layout[fields.POSITION][0] + 1, layout[fields.ANGLE][0],
+                            layout[fields.VELOCITY][0], layout[fields.VELOCITY][0] + 1, layout[fields.ANGULAR_VELOCITY][0]])
+        return flags, layout.float_stride, layout.int_stride, layout[fields.BODY_ID][0], columns
+
+    def _setup_batch(self) -> None:
+        import pymunk.batch as pb
+
+        flags, float_stride, int_stride, id_column, columns = self._layout()
+        buffer = pb.Buffer()
+        pb.get_space_bodies(self.space, flags, buffer)
+        ids = np.frombuffer(buffer.int_buf(), dtype=np.uintp).reshape(-1, int_stride)[:, id_column]
+        rows = {body_id: row for row, body_id in enumerate(ids.tolist())}
+        # Flat positions of our bodies' six values in the float buffer (bodies are never added later).
+        starts = np.array([rows[body.id] * float_stride for body in self.bodies])
+        index = starts[:, None] + columns[None, :]
+        # Chipmunk writes straight into a numpy array of ours (with room to spare, so it never
+        # reallocates), through an argument block made once: what pb.get_space_bodies does per call.
+        storage = np.zeros(2 * len(ids) * float_stride)
+        buffer.set_float_buf(storage)
+        data = _ffi.new("pmBatchedData *")
+        data.fields = flags.value
+        data.floatArray = buffer._float_arr
+        data.intArray = buffer._int_arr
+        iterate = partial(_lib.cpSpaceEachBody, self.space._space, _ffi.addressof(_lib, "pmSpaceBodyGetIteratorFuncBatched"), data)
+        self._batch = (buffer._float_arr, buffer._int_arr, iterate, storage, index, buffer, data)
+        self._read_batch()
+        if buffer._float_arr.arr != buffer._float_buf:  # Chipmunk moved the array: it is not ours any more
+            raise RuntimeError("pymunk.batch reallocated the buffer")
+
+    def _read_batch(self) -> np.ndarray:
+        floats, ints, iterate, storage, index = self._batch[:5]
+        floats.num = ints.num = 0
+        iterate()
+        return storage.take(index)
+
+    def _read_properties(self) -> np.ndarray:
+        return np.array([(*b.position, b.angle, *b.velocity, b.angular_velocity) for b in self.bodies])
+
+    @property
+    def fast(self) -> bool:
+        """Whether the ``pymunk.batch`` path is in use."""
+        return self._batch is not None
+
+    def read(self) -> np.ndarray:
+        """The bodies' x, y, angle, vx, vy and angular velocity, shape (n, 6)."""
+        return self._read_batch() if self._batch is not None else self._read_properties()
+
+
+class ContactReader:
+    """Per body: whether it touches anything, and the mean horizontal speed of its surface at the contact points.
+
+    The contacts are the body's arbiters of the last physics step (Pymunk's
+    ``Body.each_arbiter``). The fast path iterates them with one cffi callback
+    made once, instead of a Pymunk ``Arbiter`` and ``ContactPointSet`` per contact.
+    """
+
+    def __init__(self, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
+        self.bodies = list(bodies)
+        self._speeds: List[float] = []
+        self._error: Optional[BaseException] = None
+        self._callback = None
+        if _fast(fast):
+            try:
+                self._callback = _ffi.callback("void(cpBody *, cpArbiter *, void *)", self._collect, onerror=self._keep_error)
+                self._handles = [body._body for body in self.bodies]
+            except Exception:  # no cffi callbacks on this platform, or another Pymunk: the public API
+                self._callback = None
+
+    @property
+    def fast(self) -> bool:
+        """Whether the direct Chipmunk path is in use."""
+        return self._callback is not None
+
+    def _collect(self, body: Any, arbiter: Any, data: Any) -> None:
+        points = _lib.cpArbiterGetContactPointSet(arbiter)  # point A lies on ``body``
+        for i in range(points.count):
+            self._speeds.append(abs(_lib.cpBodyGetVelocityAtWorldPoint(body, points.points[i].pointA).x))
+
+    def _keep_error(self, kind: type, value: BaseException, traceback: Any) -> None:
+        # An exception in a callback from C (a Ctrl-C's KeyboardInterrupt) would be printed and
+        # dropped: keep it and raise it once Chipmunk has returned.
+        self._error = value
+
+    def read(self) -> Tuple[List[float], List[float]]:
+        """Per body: 1.0 where it touches something (else 0.0), and the mean slip speed there (m/s)."""
+        contacts = [0.0] * len(self.bodies)
+        slip = [0.0] * len(self.bodies)
+        speeds = self._speeds
+        for i, body in enumerate(self.bodies):
+            speeds.clear()
+            if self._callback is not None:
+                _lib.cpBodyEachArbiter(self._handles[i], self._callback, _ffi.NULL)
+                if self._error is not None:
+                    error, self._error = self._error, None
+                    raise error
+            else:
+                self._each_arbiter(body)
+            if speeds:
+                contacts[i] = 1.0
+                slip[i] = sum(speeds) / len(speeds)
+        return contacts, slip
+
+    def _each_arbiter(self, body: pymunk.Body) -> None:
+        def collect(arbiter: pymunk.Arbiter) -> None:
+            for point in arbiter.contact_point_set.points:
+                self._speeds.append(abs(body.velocity_at_world_point(point.point_a).x))
+
+        # Pymunk calls ``collect`` from C, where a Ctrl-C's KeyboardInterrupt would be printed and
+        # dropped: Ctrl-C waits until the readout is done.
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C) if _CAN_DEFER_SIGNALS else None
+        try:
+            body.each_arbiter(collect)
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
+_SETTERS = {
+    (pymunk.SimpleMotor, "rate"): "cpSimpleMotorSetRate",
+    (pymunk.DampedRotarySpring, "rest_angle"): "cpDampedRotarySpringSetRestAngle",
+    (pymunk.DampedRotarySpring, "stiffness"): "cpDampedRotarySpringSetStiffness",
+    (pymunk.DampedRotarySpring, "damping"): "cpDampedRotarySpringSetDamping",
+}
+
+
+def float_setter(constraint: pymunk.Constraint, name: str, fast: Optional[bool] = None) -> Callable[[float], None]:
+    """A function setting ``constraint.<name>`` (a float property), calling Chipmunk directly where it can."""
+    function = _setter_function(type(constraint), name) if _fast(fast) else None
+    pointer = getattr(constraint, "_constraint", None)
+    if function is not None and pointer is not None:
+        return partial(function, pointer)
+    return partial(setattr, constraint, name)
+
+
+@lru_cache(maxsize=None)
+def _setter_function(kind: type, name: str) -> Optional[Callable[..., None]]:
+    function = "cpConstraintSetMaxForce" if name == "max_force" else _SETTERS.get((kind, name))
+    return getattr(_lib, function, None) if function is not None else None
+
+
+def _fast(fast: Optional[bool]) -> bool:
+    """Whether to take the direct path: ``fast``, or the module's ``FAST`` when None; never without Pymunk's cffi lib."""
+    return (FAST if fast is None else fast) and _lib is not None
+
+
+class SpaceStepper:
+    """Steps a Pymunk space by ``dt``, ``n`` times: ``Space.step`` without its Python bookkeeping.
+
+    The first step goes through ``Space.step`` (it checks the bodies' masses),
+    the rest straight to Chipmunk's ``cpSpaceStep``. The bookkeeping skipped is
+    for post-step callbacks and for shapes added or removed from inside
+    collision callbacks; the env's space has none.
+    """
+
+    def __init__(self, space: pymunk.Space, fast: Optional[bool] = None) -> None:
+        self.space = space
+        self._raw = None
+        if _fast(fast) and hasattr(space, "_space") and hasattr(_lib, "cpSpaceStep"):
+            self._raw = partial(_lib.cpSpaceStep, space._space)
+        self._checked = False
+
+    @property
+    def fast(self) -> bool:
+        """Whether steps after the first go straight to Chipmunk."""
+        return self._raw is not None
+
+    def step(self, dt: float, n: int = 1) -> None:
+        """Advance the space ``n`` steps of ``dt`` seconds."""
+        raw = self._raw
+        for _ in range(n):
+            if raw is None or not self._checked:
+                self.space.step(dt)
+                self._checked = True
+            else:
+                raw(dt)
