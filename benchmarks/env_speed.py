@@ -3,7 +3,8 @@
 Run: ``python benchmarks/env_speed.py [--steps N]``. BipedalWalker-v3 needs Box2D
 (``pip install "exo2d[bench]"``); without it that line is skipped. Both envs get
 the same kind of pre-drawn uniform random actions, through ``gymnasium.make``,
-resetting whenever an episode ends, in this one process.
+resetting whenever an episode ends, in this one process. A second, timed run
+splits exo2d's step into Chipmunk's physics substeps, resets, and the rest (Python).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 import exo2d
+from exo2d.env import EnvConfig
 from exo2d.render import save_gif
 
 
@@ -39,6 +41,39 @@ def steps_per_second(env_id: str, steps: int, seed: int = 0) -> tuple[float, int
     return steps / elapsed, resets
 
 
+def step_breakdown(steps: int, seed: int = 0) -> dict:
+    """Microseconds per step of exo2d/Exo2D-v0: all of it, Chipmunk's physics substeps, and resets (spread over the steps).
+
+    The same loop as ``steps_per_second``, with the env's ``SpaceStepper.step``
+    and ``reset`` timed (a separate run: the timers cost a little).
+    """
+    from exo2d.chipmunk import SpaceStepper
+    from exo2d.env import Exo2DEnv
+
+    spent = {"physics": 0.0, "reset": 0.0}
+    original_step, original_reset = SpaceStepper.step, Exo2DEnv.reset
+
+    def timed_step(self, dt, n=1):
+        start = time.perf_counter()
+        original_step(self, dt, n)
+        spent["physics"] += time.perf_counter() - start
+
+    def timed_reset(self, **kwargs):
+        start = time.perf_counter()
+        result = original_reset(self, **kwargs)
+        spent["reset"] += time.perf_counter() - start
+        return result
+
+    SpaceStepper.step, Exo2DEnv.reset = timed_step, timed_reset
+    try:
+        rate, _ = steps_per_second(exo2d.ENV_ID, steps, seed)
+    finally:
+        SpaceStepper.step, Exo2DEnv.reset = original_step, original_reset
+    total = 1e6 / rate
+    physics, resets = 1e6 * spent["physics"] / steps, 1e6 * spent["reset"] / steps
+    return {"total": total, "physics": physics, "resets": resets, "python": total - physics - resets}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=10_000, help="env steps per measurement")
@@ -48,6 +83,7 @@ def main() -> None:
     ours, resets = steps_per_second(exo2d.ENV_ID, args.steps)
     print(f"{exo2d.ENV_ID}: {ours:,.0f} steps/s ({resets} resets in {args.steps} steps), "
           f"{ours / 30:,.0f} simulated s per wall s at 30 Hz")
+    theirs = None
     try:
         import Box2D  # noqa: F401
     except ImportError:
@@ -56,6 +92,12 @@ def main() -> None:
         theirs, resets = steps_per_second("BipedalWalker-v3", args.steps)
         print(f"BipedalWalker-v3: {theirs:,.0f} steps/s ({resets} resets in {args.steps} steps)")
         print(f"ratio exo2d / BipedalWalker: {ours / theirs:.2f}x (target >= 2x)")
+    split = step_breakdown(args.steps)
+    print(f"{exo2d.ENV_ID} per step: {split['total']:.0f} us = physics {split['physics']:.0f} us "
+          f"({EnvConfig().substeps} Chipmunk substeps) + resets {split['resets']:.0f} us + the rest "
+          f"{split['python']:.0f} us (Python: action, body and contact readout, reward, observation, info)")
+    if theirs is not None:
+        print(f"2x BipedalWalker-v3's rate is {0.5e6 / theirs:.0f} us a step")
 
     env = gym.make(exo2d.ENV_ID, render_mode="rgb_array")
     env.reset(seed=0)

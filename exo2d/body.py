@@ -379,11 +379,11 @@ class Biped:
 
         ``stiffness`` (N m/rad) and ``damping`` (N m s/rad) are given per joint.
         """
-        for j in range(3):
+        for j in range(3):  # cffi takes any number with __float__ (numpy's too)
             k = 3 * leg + j
-            self._set_rest_angle[k](float(angles[j]))
-            self._set_stiffness[k](float(stiffness[j]))
-            self._set_damping[k](float(damping[j]))
+            self._set_rest_angle[k](angles[j])
+            self._set_stiffness[k](stiffness[j])
+            self._set_damping[k](damping[j])
 
     def release(self, leg: int) -> None:
         """Stop holding leg ``leg``: its joints move only under their motors."""

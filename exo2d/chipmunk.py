@@ -47,19 +47,19 @@ class BodyReader:
     def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
         self.space = space
         self.bodies = list(bodies)
-        self._batch: Optional[Tuple[Any, ...]] = None
+        self._iterate: Optional[Callable[[], None]] = None  # set by _setup_batch: one Chipmunk call filling _storage
         if _fast(fast) and BodyReader._verified is not False:
             try:
                 self._setup_batch()
                 batched = self._read_batch()
             except Exception:  # an interface we do not know: use the properties
-                self._batch = None
+                self._iterate = None
                 BodyReader._verified = False
             else:
                 if BodyReader._verified is None:
                     BodyReader._verified = bool(np.array_equal(batched, self._read_properties()))
                 if not BodyReader._verified:
-                    self._batch = None
+                    self._iterate = None
 
     @staticmethod
     @lru_cache(maxsize=None)
@@ -93,17 +93,18 @@ class BodyReader:
         data.fields = flags.value
         data.floatArray = buffer._float_arr
         data.intArray = buffer._int_arr
-        iterate = partial(_lib.cpSpaceEachBody, self.space._space, _ffi.addressof(_lib, "pmSpaceBodyGetIteratorFuncBatched"), data)
-        self._batch = (buffer._float_arr, buffer._int_arr, iterate, storage, index, buffer, data)
+        self._buffer, self._data, self._storage, self._index = buffer, data, storage, index  # kept alive here
+        self._floats, self._ints = buffer._float_arr, buffer._int_arr
+        self._iterate = partial(_lib.cpSpaceEachBody, self.space._space,
+                                _ffi.addressof(_lib, "pmSpaceBodyGetIteratorFuncBatched"), data)
         self._read_batch()
         if buffer._float_arr.arr != buffer._float_buf:  # Chipmunk moved the array: it is not ours any more
             raise RuntimeError("pymunk.batch reallocated the buffer")
 
     def _read_batch(self) -> np.ndarray:
-        floats, ints, iterate, storage, index = self._batch[:5]
-        floats.num = ints.num = 0
-        iterate()
-        return storage.take(index)
+        self._floats.num = self._ints.num = 0  # empty the buffers, as pymunk.batch.Buffer.clear() does
+        self._iterate()
+        return self._storage.take(self._index)
 
     def _read_properties(self) -> np.ndarray:
         return np.array([(*b.position, b.angle, *b.velocity, b.angular_velocity) for b in self.bodies])
@@ -111,11 +112,11 @@ class BodyReader:
     @property
     def fast(self) -> bool:
         """Whether the ``pymunk.batch`` path is in use."""
-        return self._batch is not None
+        return self._iterate is not None
 
     def read(self) -> np.ndarray:
         """The bodies' x, y, angle, vx, vy and angular velocity, shape (n, 6)."""
-        return self._read_batch() if self._batch is not None else self._read_properties()
+        return self._read_batch() if self._iterate is not None else self._read_properties()
 
 
 class ContactReader:
@@ -123,35 +124,22 @@ class ContactReader:
 
     The contacts are the body's arbiters of the last physics step (Pymunk's
     ``Body.each_arbiter``). The fast path iterates them with one cffi callback
-    made once, instead of a Pymunk ``Arbiter`` and ``ContactPointSet`` per contact.
+    for the whole process, instead of a Pymunk ``Arbiter`` and
+    ``ContactPointSet`` per contact.
     """
 
     def __init__(self, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
         self.bodies = list(bodies)
         self._speeds: List[float] = []
-        self._error: Optional[BaseException] = None
-        self._callback = None
-        if _fast(fast):
-            try:
-                self._callback = _ffi.callback("void(cpBody *, cpArbiter *, void *)", self._collect, onerror=self._keep_error)
-                self._handles = [body._body for body in self.bodies]
-            except Exception:  # no cffi callbacks on this platform, or another Pymunk: the public API
-                self._callback = None
+        self._callback = _contact_callback() if _fast(fast) else None
+        if self._callback is not None:
+            self._pointers = [body._body for body in self.bodies]
+            self._handle = _ffi.new_handle(self._speeds)  # the callback's way back to our list
 
     @property
     def fast(self) -> bool:
         """Whether the direct Chipmunk path is in use."""
         return self._callback is not None
-
-    def _collect(self, body: Any, arbiter: Any, data: Any) -> None:
-        points = _lib.cpArbiterGetContactPointSet(arbiter)  # point A lies on ``body``
-        for i in range(points.count):
-            self._speeds.append(abs(_lib.cpBodyGetVelocityAtWorldPoint(body, points.points[i].pointA).x))
-
-    def _keep_error(self, kind: type, value: BaseException, traceback: Any) -> None:
-        # An exception in a callback from C (a Ctrl-C's KeyboardInterrupt) would be printed and
-        # dropped: keep it and raise it once Chipmunk has returned.
-        self._error = value
 
     def read(self) -> Tuple[List[float], List[float]]:
         """Per body: 1.0 where it touches something (else 0.0), and the mean slip speed there (m/s)."""
@@ -161,10 +149,9 @@ class ContactReader:
         for i, body in enumerate(self.bodies):
             speeds.clear()
             if self._callback is not None:
-                _lib.cpBodyEachArbiter(self._handles[i], self._callback, _ffi.NULL)
-                if self._error is not None:
-                    error, self._error = self._error, None
-                    raise error
+                _lib.cpBodyEachArbiter(self._pointers[i], self._callback, self._handle)
+                if _callback_errors:  # raised in the callback, kept by _keep_error
+                    raise _callback_errors.pop()
             else:
                 self._each_arbiter(body)
             if speeds:
@@ -185,6 +172,31 @@ class ContactReader:
         finally:
             if mask is not None:
                 signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
+_callback_errors: List[BaseException] = []
+
+
+def _collect_slip_speeds(body: Any, arbiter: Any, data: Any) -> None:
+    """Chipmunk's per-arbiter callback: append the body's horizontal speed at each contact point to ``data``'s list."""
+    points = _lib.cpArbiterGetContactPointSet(arbiter)  # point A lies on ``body``
+    speeds = _ffi.from_handle(data)
+    for i in range(points.count):
+        speeds.append(abs(_lib.cpBodyGetVelocityAtWorldPoint(body, points.points[i].pointA).x))
+
+
+def _keep_error(kind: type, value: BaseException, traceback: Any) -> None:
+    """An exception in a callback from C (a Ctrl-C's KeyboardInterrupt) would be printed and dropped: keep it."""
+    _callback_errors.append(value)
+
+
+@lru_cache(maxsize=None)
+def _contact_callback() -> Optional[Any]:
+    """The cffi callback for ``cpBodyEachArbiter``, made once; None where cffi cannot make callbacks."""
+    try:
+        return _ffi.callback("void(cpBody *, cpArbiter *, void *)", _collect_slip_speeds, onerror=_keep_error)
+    except Exception:  # no cffi callbacks on this platform (or another Pymunk): the public API
+        return None
 
 
 _SETTERS = {
@@ -238,10 +250,10 @@ class SpaceStepper:
 
     def step(self, dt: float, n: int = 1) -> None:
         """Advance the space ``n`` steps of ``dt`` seconds."""
-        raw = self._raw
+        if not self._checked:  # Pymunk's own step the first time
+            self.space.step(dt)
+            self._checked = True
+            n -= 1
+        step = self._raw if self._raw is not None else self.space.step
         for _ in range(n):
-            if raw is None or not self._checked:
-                self.space.step(dt)
-                self._checked = True
-            else:
-                raw(dt)
+            step(dt)

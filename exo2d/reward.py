@@ -125,7 +125,8 @@ class RewardTerms:
 
     def as_dict(self) -> Dict[str, float]:
         """The six terms by name (without the total)."""
-        return {name: getattr(self, name) for name in TERM_NAMES}
+        return {"hip": self.hip, "knee": self.knee, "foot": self.foot, "forward": self.forward,
+                "posture": self.posture, "inclination": self.inclination}
 
 
 def r_hip(h_y: float, config: RewardConfig = RewardConfig()) -> float:

@@ -395,14 +395,18 @@ def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch, fast):
             sent.append(True)
             os.kill(os.getpid(), signal.SIGINT)
 
-    if fast:  # the cffi callback that collects each contact
-        collect = chipmunk.ContactReader._collect
+    if fast:  # the cffi callback that collects each contact looks up its list through _ffi.from_handle
+        real_ffi = chipmunk._ffi
 
-        def ctrl_c_once(self, *args):
-            send_ctrl_c_once()
-            return collect(self, *args)
+        class SignallingFFI:
+            def __getattr__(self, name):
+                return getattr(real_ffi, name)
 
-        monkeypatch.setattr(chipmunk.ContactReader, "_collect", ctrl_c_once)
+            def from_handle(self, data):
+                send_ctrl_c_once()
+                return real_ffi.from_handle(data)
+
+        monkeypatch.setattr(chipmunk, "_ffi", SignallingFFI())
     else:  # Pymunk's each_arbiter callback reads the sole's speed at each contact
         original = pymunk.Body.velocity_at_world_point
 
