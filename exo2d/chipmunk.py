@@ -82,29 +82,29 @@ class BodyReader:
         pb.get_space_bodies(self.space, flags, buffer)
         ids = np.frombuffer(buffer.int_buf(), dtype=np.uintp).reshape(-1, int_stride)[:, id_column]
         rows = {body_id: row for row, body_id in enumerate(ids.tolist())}
-        # Flat positions of our bodies' six values in the float buffer (bodies are never added later).
+        # Flat positions of our bodies' six values in the float buffer (bodies added later come after
+        # ours; none is removed).
         starts = np.array([rows[body.id] * float_stride for body in self.bodies])
-        index = starts[:, None] + columns[None, :]
-        # Chipmunk writes straight into a numpy array of ours (with room to spare, so it never
-        # reallocates), through an argument block made once: what pb.get_space_bodies does per call.
-        storage = np.zeros(2 * len(ids) * float_stride)
-        buffer.set_float_buf(storage)
+        self._index = starts[:, None] + columns[None, :]
+        # The argument block pb.get_space_bodies makes per call, made once.
         data = _ffi.new("pmBatchedData *")
         data.fields = flags.value
         data.floatArray = buffer._float_arr
         data.intArray = buffer._int_arr
-        self._buffer, self._data, self._storage, self._index = buffer, data, storage, index  # kept alive here
+        self._buffer, self._data = buffer, data  # kept alive here
         self._floats, self._ints = buffer._float_arr, buffer._int_arr
         self._iterate = partial(_lib.cpSpaceEachBody, self.space._space,
                                 _ffi.addressof(_lib, "pmSpaceBodyGetIteratorFuncBatched"), data)
-        self._read_batch()
-        if buffer._float_arr.arr != buffer._float_buf:  # Chipmunk moved the array: it is not ours any more
-            raise RuntimeError("pymunk.batch reallocated the buffer")
+        self._view_of: Any = None  # the C array self._view shows
 
     def _read_batch(self) -> np.ndarray:
-        self._floats.num = self._ints.num = 0  # empty the buffers, as pymunk.batch.Buffer.clear() does
+        floats = self._floats
+        floats.num = self._ints.num = 0  # empty the buffers, as pymunk.batch.Buffer.clear() does
         self._iterate()
-        return self._storage.take(self._index)
+        if floats.arr != self._view_of:  # first read, or Chipmunk grew its array (bodies were added)
+            self._view = np.frombuffer(_ffi.buffer(floats.arr, floats.max * _ffi.sizeof("cpFloat")), dtype=np.float64)
+            self._view_of = floats.arr
+        return self._view.take(self._index)
 
     def _read_properties(self) -> np.ndarray:
         return np.array([(*b.position, b.angle, *b.velocity, b.angular_velocity) for b in self.bodies])

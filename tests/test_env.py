@@ -440,6 +440,21 @@ def test_the_direct_chipmunk_paths_are_in_use():
     assert all(isinstance(setter.func, type(chipmunk._lib.cpSpaceStep)) for setter in env.biped._set_rate)
 
 
+def test_bodies_added_to_the_envs_space_leave_the_fast_readout_right():
+    """Chipmunk reallocates its batch array when the space grows: the reader must follow it, not read freed memory."""
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    for i in range(40):  # a row of balls far ahead: more bodies than the array had room for
+        ball = pymunk.Body(1.0, 1.0)
+        ball.position = (50.0 + i, 5.0)
+        env.space.add(ball, pymunk.Circle(ball, 0.1))
+    for _ in range(5):
+        env.step(np.zeros(6))
+        reader = env.biped._reader
+        assert reader.fast and np.array_equal(reader.read(), reader._read_properties())
+
+
 def _episode_record(env, seed, steps, scale):
     rng = np.random.default_rng(seed)
     record = [env.reset(seed=seed)]
