@@ -38,7 +38,7 @@ class BodyReader:
     """Reads x, y, angle, vx, vy and angular velocity of some bodies of a space as a (n, 6) array.
 
     Pymunk's ``pymunk.batch`` module reads every body of a space in one call
-    (about 3 us against 50 us property by property). Where it is missing or
+    (about 1 us against 50 us property by property). Where it is missing or
     reads something else than the properties, the reader uses the properties.
     """
 
