@@ -1,6 +1,6 @@
 """Env and rendering speed: steps/s of exo2d/Exo2D-v0 against BipedalWalker-v3, frames/s, GIF time.
 
-Run: ``python benchmarks/env_speed.py [--steps N]``. BipedalWalker-v3 needs Box2D
+Run: ``python benchmarks/env_speed.py [--steps N] [--physics-hz HZ]``. BipedalWalker-v3 needs Box2D
 (``pip install "exo2d[bench]"``); without it that line is skipped. Both envs get
 the same kind of pre-drawn uniform random actions, through ``gymnasium.make``,
 resetting whenever an episode ends, in this one process. A second, timed run
@@ -24,9 +24,9 @@ from exo2d.env import EnvConfig
 from exo2d.render import save_gif
 
 
-def steps_per_second(env_id: str, steps: int, seed: int = 0) -> tuple[float, int]:
-    """Random-action steps per second of ``env_id`` (and how many resets that took)."""
-    env = gym.make(env_id)
+def steps_per_second(env_id: str, steps: int, seed: int = 0, **options) -> tuple[float, int]:
+    """Random-action steps per second of ``env_id`` made with ``options`` (and how many resets that took)."""
+    env = gym.make(env_id, **options)
     env.reset(seed=seed)
     actions = np.random.default_rng(seed).uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
     resets = 0
@@ -41,7 +41,7 @@ def steps_per_second(env_id: str, steps: int, seed: int = 0) -> tuple[float, int
     return steps / elapsed, resets
 
 
-def step_breakdown(steps: int, seed: int = 0) -> dict:
+def step_breakdown(steps: int, seed: int = 0, **options) -> dict:
     """Microseconds per step of exo2d/Exo2D-v0: all of it, Chipmunk's physics substeps, and resets (spread over the steps).
 
     The same loop as ``steps_per_second``, with the env's ``SpaceStepper.step``
@@ -66,7 +66,7 @@ def step_breakdown(steps: int, seed: int = 0) -> dict:
 
     SpaceStepper.step, Exo2DEnv.reset = timed_step, timed_reset
     try:
-        rate, _ = steps_per_second(exo2d.ENV_ID, steps, seed)
+        rate, _ = steps_per_second(exo2d.ENV_ID, steps, seed, **options)
     finally:
         SpaceStepper.step, Exo2DEnv.reset = original_step, original_reset
     total = 1e6 / rate
@@ -78,9 +78,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=10_000, help="env steps per measurement")
     parser.add_argument("--frames", type=int, default=300, help="frames to render and write as a GIF")
+    parser.add_argument("--physics-hz", type=float, default=EnvConfig().physics_hz,
+                        help="exo2d's physics rate (default: the env's); fewer substeps trade accuracy for speed")
     args = parser.parse_args()
 
-    ours, resets = steps_per_second(exo2d.ENV_ID, args.steps)
+    options = {"physics_hz": args.physics_hz}
+    ours, resets = steps_per_second(exo2d.ENV_ID, args.steps, **options)
     print(f"{exo2d.ENV_ID}: {ours:,.0f} steps/s ({resets} resets in {args.steps} steps), "
           f"{ours / 30:,.0f} simulated s per wall s at 30 Hz")
     theirs = None
@@ -92,9 +95,9 @@ def main() -> None:
         theirs, resets = steps_per_second("BipedalWalker-v3", args.steps)
         print(f"BipedalWalker-v3: {theirs:,.0f} steps/s ({resets} resets in {args.steps} steps)")
         print(f"ratio exo2d / BipedalWalker: {ours / theirs:.2f}x (target >= 2x)")
-    split = step_breakdown(args.steps)
+    split = step_breakdown(args.steps, **options)
     print(f"{exo2d.ENV_ID} per step: {split['total']:.0f} us = physics {split['physics']:.0f} us "
-          f"({EnvConfig().substeps} Chipmunk substeps) + resets {split['resets']:.0f} us + the rest "
+          f"({EnvConfig(physics_hz=args.physics_hz).substeps} Chipmunk substeps) + resets {split['resets']:.0f} us + the rest "
           f"{split['python']:.0f} us (Python: action, body and contact readout, reward, observation, info)")
     if theirs is not None:
         print(f"2x BipedalWalker-v3's rate is {0.5e6 / theirs:.0f} us a step")
