@@ -322,9 +322,8 @@ class Biped:
         self._torques = [0.0] * 6  # what set_torques last commanded (NaN: set_servos drove the motor since)
         self._max_forces = [0.0] * 6  # each motor's max_force now
         self._speeds = c.max_speeds.tolist()
-        self._parents = np.array([self._bodies.index(p) for p, _ in self._joints])
-        self._children = np.array([self._bodies.index(ch) for _, ch in self._joints])
-        self._links = list(zip(self._parents.tolist(), self._children.tolist()))  # (parent, child) rows per joint
+        # Per joint, the rows of its parent and child segments in the bodies' state (the order of self._bodies).
+        self._links = [(self._bodies.index(parent), self._bodies.index(child)) for parent, child in self._joints]
         self._foot_rows = [self._bodies.index(foot) for foot in self.feet]
         space.add(*self._bodies, *self._shapes, *constraints)
         self.space = space
@@ -400,7 +399,8 @@ class Biped:
         finite = math.isfinite(sum(map(sum, rows))) or bool(np.isfinite(raw).all())  # a finite sum has no NaN or inf
         pelvis = rows[0]
         # Thigh, shank and foot origins are at the hip, the knee and the ankle.
-        left, right = [[row[0:2] for row in rows[1:4]], [row[0:2] for row in rows[4:7]]]
+        left = [row[0:2] for row in rows[1:4]]
+        right = [row[0:2] for row in rows[4:7]]
         return BodyState(
             joints=[left, right],
             joint_angles=[rows[child][2] - rows[parent][2] for parent, child in self._links],

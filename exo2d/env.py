@@ -18,7 +18,7 @@ from .chipmunk import SpaceStepper
 from .har_reward import (HAR_TERM_NAMES, HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
                          support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
-from .shaping import GaitConfig, r_imitation, r_slip, reference_leg, reference_pose, swing_leg
+from .shaping import GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
 from .terrain import Course, Terrain
 
 ACTION_MODES = ("torque", "position", "residual")
@@ -295,15 +295,13 @@ class Exo2DEnv(gym.Env):
         self._substeps = config.substeps
         self._standing_hip_height = config.body.standing_hip_height
         self._max_steps = config.max_episode_steps
-        self._max_torques = config.body.max_torques
-        self._max_speeds = config.body.max_speeds
-        self._ranges = config.body.joint_ranges
+        # Per joint (action order) as plain floats, which the step works in.
         actuated = [1.0 if joint in config.stance_actuated else 0.0 for joint in JOINTS]
-        self._leg_mask = np.array([[1, 1, 1, *actuated], [*actuated, 1, 1, 1]], dtype=np.float64)
-        # Torque limits per joint with the left leg moving, the right leg moving, and both (no alternation).
-        self._torque_limits = [(self._max_torques * mask).tolist() for mask in (*self._leg_mask, 1.0)]
-        self._max_speed_list = self._max_speeds.tolist()
-        self._range_list = self._ranges.tolist()
+        leg_masks = np.array([[1, 1, 1, *actuated], [*actuated, 1, 1, 1]], dtype=np.float64)
+        # Torque limits with the left leg moving, the right leg moving, and both (no alternation).
+        self._torque_limits = [(config.body.max_torques * mask).tolist() for mask in (*leg_masks, 1.0)]
+        self._max_speeds = config.body.max_speeds.tolist()
+        self._ranges = config.body.joint_ranges.tolist()
         held = np.array([0.0 if joint in config.stance_actuated else 1.0 for joint in JOINTS])
         self._stance_stiffness = tuple((np.array(config.stance_stiffness) * held).tolist())
         self._stance_damping = tuple((np.array(config.stance_damping) * held).tolist())
@@ -376,21 +374,21 @@ class Exo2DEnv(gym.Env):
         action = self._check_action(action)
         c = self.config
         moving = self._moving
-        # The moving leg's share of each joint's torque limit: 1 or 0 with leg alternation, else all 1.
+        # Each joint's torque limit this step: 0 for the stance leg's held joints with leg alternation.
         limits = self._torque_limits[moving] if c.alternate_legs else self._torque_limits[2]
         # Plain floats, joint by joint: on six numbers numpy's per-call cost outweighs the arithmetic.
         if c.action_mode == "torque":
             self.biped.set_torques([a * limit for a, limit in zip(action, limits)])
         else:
             if c.action_mode == "position":  # the action spans each joint's range
-                target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._range_list)]
+                target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._ranges)]
             else:  # residual: around the reference pose of the coming step, within each joint's range
                 phase = (self._time + self._control_dt) * c.gait.clock_hz
-                reference = reference_leg(phase, c.gait.stance_fraction) + reference_leg(phase + 0.5, c.gait.stance_fraction)
+                reference = reference_pose(phase, c.gait.stance_fraction)
                 target = [min(max(q + a * c.residual_range_rad, low), high)
-                          for q, a, (low, high) in zip(reference, action, self._range_list)]
+                          for q, a, (low, high) in zip(reference, action, self._ranges)]
             rates = [min(max(c.servo_gain * (q_target - q), -speed), speed)
-                     for q_target, q, speed in zip(target, self._state.joint_angles, self._max_speed_list)]
+                     for q_target, q, speed in zip(target, self._state.joint_angles, self._max_speeds)]
             self.biped.set_servos(rates, limits)
         scored = moving if c.reward_leg == "moving" else 1 - moving
         hip_prev_x = self._points[scored][0][0]

@@ -66,9 +66,9 @@ def reference_leg(p: float, stance_fraction: float = 0.6) -> Tuple[float, float,
     return hip, knee, ankle
 
 
-def reference_pose(phase: float, stance_fraction: float = 0.6) -> np.ndarray:
+def reference_pose(phase: float, stance_fraction: float = 0.6) -> Tuple[float, ...]:
     """The six reference joint angles (action order) at the left leg's stride phase; the right is half a stride on."""
-    return np.array(reference_leg(phase, stance_fraction) + reference_leg(phase + 0.5, stance_fraction))
+    return reference_leg(phase, stance_fraction) + reference_leg(phase + 0.5, stance_fraction)
 
 
 def r_imitation(angles: Sequence[float], reference: Sequence[float], config: GaitConfig) -> float:
