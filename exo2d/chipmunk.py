@@ -228,18 +228,21 @@ def _fast(fast: Optional[bool]) -> bool:
 
 
 class SpaceStepper:
-    """Steps a Pymunk space by ``dt``, ``n`` times: ``Space.step`` without its Python bookkeeping.
+    """Steps a Pymunk space by ``dt``, ``n`` times: ``Space.step`` with its Python bookkeeping done once per call.
 
     The first step goes through ``Space.step`` (it checks the bodies' masses),
-    the rest straight to Chipmunk's ``cpSpaceStep``. The bookkeeping skipped is
-    for post-step callbacks and for shapes added or removed from inside
-    collision callbacks; the env's space has none.
+    the rest straight to Chipmunk's ``cpSpaceStep``, with the space locked as
+    ``Space.step`` locks it, so that what a collision callback adds or removes
+    waits. Pymunk's bookkeeping (those additions and removals, post-step
+    callbacks) then runs once after the ``n`` steps instead of after each.
     """
 
     def __init__(self, space: pymunk.Space, fast: Optional[bool] = None) -> None:
         self.space = space
         self._raw = None
-        if _fast(fast) and hasattr(space, "_space") and hasattr(_lib, "cpSpaceStep"):
+        internals = all(hasattr(space, name) for name in ("_space", "_locked", "_add_later", "_remove_later",
+                                                         "_post_step_callbacks"))
+        if _fast(fast) and internals and hasattr(_lib, "cpSpaceStep"):
             self._raw = partial(_lib.cpSpaceStep, space._space)
         self._checked = False
 
@@ -250,10 +253,21 @@ class SpaceStepper:
 
     def step(self, dt: float, n: int = 1) -> None:
         """Advance the space ``n`` steps of ``dt`` seconds."""
-        if not self._checked:  # Pymunk's own step the first time
-            self.space.step(dt)
+        space = self.space
+        if not self._checked or self._raw is None:  # Pymunk's own step the first time, or always
+            space.step(dt)
             self._checked = True
             n -= 1
-        step = self._raw if self._raw is not None else self.space.step
-        for _ in range(n):
-            step(dt)
+            if self._raw is None:
+                for _ in range(n):
+                    space.step(dt)
+                return
+        raw = self._raw
+        space._locked = True
+        try:
+            for _ in range(n):
+                raw(dt)
+        finally:
+            space._locked = False
+        if space._add_later or space._remove_later or space._post_step_callbacks:
+            space.step(0.0)  # Chipmunk does nothing for dt = 0; Pymunk then does what waited

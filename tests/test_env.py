@@ -455,6 +455,40 @@ def test_bodies_added_to_the_envs_space_leave_the_fast_readout_right():
         assert reader.fast and np.array_equal(reader.read(), reader._read_properties())
 
 
+def test_callbacks_on_the_envs_space_work_with_the_direct_stepping():
+    """A collision callback may add a body (Pymunk defers it), and post-step callbacks run, as with Space.step."""
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    added, ran = [], []
+
+    def add_a_ball(arbiter, space, data):
+        if not added:
+            ball = pymunk.Body(1.0, 1.0)
+            ball.position = (5.0, 5.0)
+            space.add(ball, pymunk.Circle(ball, 0.1))
+            added.append(ball)
+
+    env.space.on_collision(begin=add_a_ball)  # the feet touch the ground in the first steps
+    for _ in range(3):
+        env.step(np.zeros(6))
+    assert added and added[0] in env.space.bodies
+    env.space.add_post_step_callback(lambda space, key: ran.append(key), "after")
+    env.step(np.zeros(6))
+    assert ran == ["after"]
+
+
+def test_pymunks_bookkeeping_step_changes_nothing():
+    """The direct stepping flushes Pymunk's waiting work with Space.step(0.0): the physics must not notice."""
+    actions = random_actions(60, seed=3)
+    plain = rollout(Exo2DEnv(), actions, seed=4)
+    env = Exo2DEnv()
+    observations = [env.reset(seed=4)[0]]
+    for a in actions:
+        env.space.add_post_step_callback(lambda space, key: None, "noop")
+        observations.append(env.step(a)[0])
+    np.testing.assert_array_equal(np.array(observations), plain)
+
+
 def _episode_record(env, seed, steps, scale):
     rng = np.random.default_rng(seed)
     record = [env.reset(seed=seed)]
