@@ -47,7 +47,7 @@ class BodyReader:
     def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
         self.space = space
         self.bodies = list(bodies)
-        self._iterate: Optional[Callable[[], None]] = None  # set by _setup_batch: one Chipmunk call filling _storage
+        self._iterate: Optional[Callable[[], None]] = None  # set by _setup_batch: one Chipmunk call filling the batch buffer
         if _fast(fast) and BodyReader._verified is not False:
             try:
                 self._setup_batch()

@@ -359,9 +359,7 @@ class Exo2DEnv(gym.Env):
         self._measures: Dict[str, float] = {}
         self._last_obs = self._observation()
         info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
-                "physics_blowup": False, "time": 0.0, "foot_contacts": np.array(self._contacts),
-                "foot_slip_speed": np.array(self._slip), "ankles": np.array([leg[2] for leg in self._state.joints]),
-                "sole_heights": self._sole_heights()}
+                "physics_blowup": False, "time": 0.0, **self._feet_info()}
         if c.activity.enabled:
             info.update(activity=self._activity, activity_label=self._label)
         if self.render_mode == "human":
@@ -721,12 +719,18 @@ class Exo2DEnv(gym.Env):
             "fell": fell,
             "physics_blowup": blowup,
             "time": self._time,
+            **self._feet_info(),
+        })
+        return info
+
+    def _feet_info(self) -> Dict[str, np.ndarray]:
+        """The feet's part of ``info``: contacts, slip speeds, ankle positions and sole heights, left then right."""
+        return {
             "foot_contacts": np.array(self._contacts),
             "foot_slip_speed": np.array(self._slip),
             "ankles": np.array([leg[2] for leg in self._state.joints]),
             "sole_heights": self._sole_heights(),
-        })
-        return info
+        }
 
 
 __all__ = ["Exo2DEnv", "EnvConfig", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names"]
