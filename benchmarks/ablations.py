@@ -26,11 +26,20 @@ def _walk(**extra):
     return {**WALK.env, **extra}
 
 
+def _limping(**extra):
+    """walk before the symmetric-walk changes (hips 0.2 m apart, no mirroring): the step-to gait they fixed."""
+    return _walk(body={"hips_on_one_axis": False}, mirror_phase=False, **extra)
+
+
 def _residual(**extra):
     """walk as it was during the experiments before the leave-one-out ones (with a 0.1 s flight limit), with some
     settings changed."""
-    return _walk(flight_limit_s=0.1, **extra)
+    return _limping(flight_limit_s=0.1, **extra)
 
+
+SYMMETRY = ("step_length_left_m", "step_length_right_m", "step_length_symmetry_pct", "step_time_symmetry_pct",
+            "double_support_fraction", "flight_fraction", "step_through", "min_speed_ratio")
+"""The gait-lab measures printed for each variant."""
 
 VARIANTS = {
     # name: (steps, env overrides of the case report's setting; None = the walk preset itself)
@@ -59,13 +68,19 @@ VARIANTS = {
     "residual 0.15 rad": (800_000, _residual(residual_range_rad=0.15)),
     "walk, slip 10 per m/s": (600_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
     "walk, slip 10 per m/s, 800k steps": (800_000, _residual(gait={"clock_hz": 0.9, "slip_weight": 10.0})),
-    # Leave one change out of walk:
-    "walk with a 0.1 s flight limit": (600_000, _walk(flight_limit_s=0.1)),
-    "walk, stance leg held by springs": (600_000, _walk(alternate_legs=True)),
-    "walk, moving-leg terms with the -10": (600_000, _walk(reward_leg="moving", reward=FORWARD)),
-    "walk without the 0.5 m/s line": (600_000, _walk(min_speed_mps=None)),
-    "walk without the slip penalty": (600_000, _walk(gait={**WALK.env["gait"], "slip_weight": 0.0})),
-    "walk with the paper's R_forward": (600_000, _walk(reward={"foot_ahead_of_knee_penalty": 0.0})),
+    # Leave one change out of walk, before the symmetric-walk changes (the table's first leave-one-out):
+    "walk with a 0.1 s flight limit": (600_000, _limping(flight_limit_s=0.1)),
+    "walk, stance leg held by springs": (600_000, _limping(alternate_legs=True)),
+    "walk, moving-leg terms with the -10": (600_000, _limping(reward_leg="moving", reward=FORWARD)),
+    "walk without the 0.5 m/s line": (600_000, _limping(min_speed_mps=None)),
+    "walk without the slip penalty": (600_000, _limping(gait={**WALK.env["gait"], "slip_weight": 0.0})),
+    "walk with the paper's R_forward": (600_000, _limping(reward={"foot_ahead_of_knee_penalty": 0.0})),
+    # The symmetric-walk changes, each left out of walk:
+    "walk with the hips 0.2 m apart, no mirroring": (600_000, _limping()),
+    "walk with the hips 0.2 m apart": (600_000, _walk(body={"hips_on_one_axis": False})),
+    "walk without phase mirroring": (600_000, _walk(mirror_phase=False)),
+    # The case report's leg alternation (only the moving leg driven, the stance leg braked, every step):
+    "walk with the paper's leg alternation": (600_000, _walk(alternate_legs=True, switch_rule="step")),
     "walk": (None, None),
 }
 
@@ -92,12 +107,15 @@ def main() -> None:
         result = train(preset, folder, steps=args.steps or preset.total_timesteps, seed=args.seed, progress_bar=False)
         policy = load_policy(folder)
         scores = gait.evaluate(policy, policy.make_env(), episodes=3, seed=100)
+        symmetry = {key: round(scores[key], 3) if isinstance(scores[key], float) else scores[key] for key in SYMMETRY}
         print(json.dumps({
             "variant": name, "seed": args.seed, "steps": result.steps, "wall_s": round(result.wall_s),
             "distance_m": round(scores["mean_distance_m"], 2), "fall_rate": scores["fall_rate"],
             "step_frequency_hz": round(scores["step_frequency_hz"], 2),
             "slip_cm_per_step": round(100 * scores["foot_slip_m_per_step"], 1),
             "clearance_cm": round(100 * scores["swing_clearance_m"], 1),
+            "speed_mps": round(scores["mean_speed_mps"], 2), **symmetry,
+            "missed": [key for key, met in gait.walk_targets(scores).items() if not met],
         }))
 
 

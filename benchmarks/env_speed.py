@@ -24,6 +24,11 @@ from exo2d.env import EnvConfig
 from exo2d.render import save_gif
 
 
+SPEED_FLOOR = 1.4
+"""exo2d's steps/s must stay at least this many times BipedalWalker-v3's: pure Python and Pymunk, no compiled
+extension or numba (the earlier 2x target was retired); speed work goes into time to a good gait instead."""
+
+
 def steps_per_second(env_id: str, steps: int, seed: int = 0, **options) -> tuple[float, int]:
     """Random-action steps per second of ``env_id`` made with ``options`` (and how many resets that took)."""
     env = gym.make(env_id, **options)
@@ -94,13 +99,14 @@ def main() -> None:
     else:
         theirs, resets = steps_per_second("BipedalWalker-v3", args.steps)
         print(f"BipedalWalker-v3: {theirs:,.0f} steps/s ({resets} resets in {args.steps} steps)")
-        print(f"ratio exo2d / BipedalWalker: {ours / theirs:.2f}x (target >= 2x)")
+        verdict = "at or above" if ours / theirs >= SPEED_FLOOR else "BELOW"
+        print(f"ratio exo2d / BipedalWalker: {ours / theirs:.2f}x ({verdict} the floor of {SPEED_FLOOR}x)")
     split = step_breakdown(args.steps, **options)
     print(f"{exo2d.ENV_ID} per step: {split['total']:.0f} us = physics {split['physics']:.0f} us "
           f"({EnvConfig(physics_hz=args.physics_hz).substeps} Chipmunk substeps) + resets {split['resets']:.0f} us + the rest "
           f"{split['python']:.0f} us (Python: action, body and contact readout, reward, observation, info)")
     if theirs is not None:
-        print(f"2x BipedalWalker-v3's rate is {0.5e6 / theirs:.0f} us a step")
+        print(f"the {SPEED_FLOOR}x floor is {1e6 / (SPEED_FLOOR * theirs):.0f} us a step")
 
     env = gym.make(exo2d.ENV_ID, render_mode="rgb_array")
     env.reset(seed=0)

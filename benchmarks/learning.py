@@ -4,10 +4,13 @@ BipedalWalker-v3 as an fps baseline in the same run.
 Run: ``python benchmarks/learning.py [--presets walk,quick] [--seeds 0,1,2] [--out runs/bench]``
 (3 to 4 minutes per seed of either preset on 2 cores, about 20 in all). Prints, per run:
 the steps and wall time at which a deterministic checkpoint rollout first walked the preset's
-walking distance, the final evaluation (distance, fall rate, step frequency, foot slip,
-clearance over 3 episodes of 20 s) and PPO's fps (the median over rollouts; ``run_fps`` counts the
-checkpoints' rollouts and GIFs too); then medians per preset, and PPO fps against the median of
-the baseline's measurements (one before each preset's runs, one after the last).
+walking distance, the final evaluation over 3 episodes of 20 s on env seeds 2000-2002 (never used
+while tuning): distance, speed, fall rate, step frequency, foot slip, clearance, the gait-lab
+symmetry measures of ``exo2d.gait`` and which of ``gait.WALK_TARGETS`` the run missed; PPO's fps
+(the median over rollouts; ``run_fps`` counts the checkpoints' rollouts and GIFs too); then per
+preset the medians, the mean and spread over seeds, whether *every* seed met every target within
+the preset's wall-time limit, and PPO fps against the median of the baseline's measurements (one
+before each preset's runs, one after the last).
 """
 
 from __future__ import annotations
@@ -23,6 +26,17 @@ from exo2d import gait
 from exo2d.policies import load_policy
 from exo2d.presets import get_preset
 from exo2d.train import train
+
+
+GAIT_KEYS = ("step_length_left_m", "step_length_right_m", "step_length_symmetry_pct", "step_time_symmetry_pct",
+             "double_support_fraction", "flight_fraction", "step_through", "speed_cv_pct", "min_speed_ratio")
+"""The gait-lab measures of ``exo2d.gait`` in every row."""
+WALL_LIMIT_S = {"walk": 300.0, "quick": 150.0}
+"""Training wall time a preset must stay within on 2 cores (s)."""
+
+
+def _rounded(value):
+    return round(value, 3) if isinstance(value, float) else value
 
 
 def baseline_fps(steps: int = 20_000) -> float:
@@ -82,7 +96,8 @@ def main() -> None:
             fps = ppo_fps(folder)
             steps_to_walk, wall_to_walk = first_walk(folder, preset.walking_distance_m)
             policy = load_policy(folder)
-            final = gait.evaluate(policy, policy.make_env(), episodes=3, seed=2000)
+            final = gait.evaluate(policy, policy.make_env(max_episode_seconds=20.0), episodes=3, seed=2000)
+            targets = gait.walk_targets(final)
             row = {
                 "preset": name, "seed": seed, "steps": result.steps, "wall_s": round(result.wall_s),
                 "steps_to_walk": steps_to_walk, "wall_s_to_walk": wall_to_walk,
@@ -90,7 +105,11 @@ def main() -> None:
                 "step_frequency_hz": round(final["step_frequency_hz"], 2),
                 "slip_cm_per_step": round(100 * final["foot_slip_m_per_step"], 1),
                 "clearance_cm": round(100 * final["swing_clearance_m"], 1),
+                "speed_mps": round(final["mean_speed_mps"], 2),
+                **{key: _rounded(final[key]) for key in GAIT_KEYS},
                 "fps": round(fps), "run_fps": round(run_fps),
+                "wall_ok": result.wall_s <= WALL_LIMIT_S.get(name, float("inf")),
+                "missed": [key for key, met in targets.items() if not met],
             }
             rows.append(row)
             print(json.dumps(row))
@@ -102,7 +121,14 @@ def main() -> None:
             "median_fps": statistics.median(r["fps"] for r in rows),
             "walked": sum(r["steps_to_walk"] is not None for r in rows),
             "runs": len(rows),
+            "every_seed_walks_like_a_person": all(not r["missed"] and r["wall_ok"] for r in rows),
         }
+        for key in ("speed_mps", "step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction",
+                    "flight_fraction"):
+            values = [r[key] for r in rows if r[key] is not None]
+            if values:
+                summary[name][f"{key}_mean"] = round(statistics.mean(values), 3)
+                summary[name][f"{key}_std"] = round(statistics.pstdev(values), 3)
     baselines.append(baseline_fps(args.baseline_steps))
     print(f"SB3-default PPO on BipedalWalker-v3: {baselines[-1]:,.0f} fps")
     baseline = statistics.median(baselines)

@@ -1,9 +1,14 @@
 """The Pymunk model of the six-joint lower-limb exoskeleton, in the sagittal plane.
 
-Seven rigid bodies: a pelvis carrying the two hips ``hip_spacing`` apart (so the
-case report's hip inclination angle is the pelvis tilt), and per leg a thigh, a
-shank and a foot, joined by pivot joints at hip, knee and ankle. SI units; x
-forward, y up, angles counter-clockwise positive.
+Seven rigid bodies: a pelvis, and per leg a thigh, a shank and a foot, joined by
+pivot joints at hip, knee and ankle. The case report's two hip points sit
+``hip_spacing`` apart on the pelvis, so its hip inclination angle is the pelvis
+tilt. By default they are the hip joints themselves (left behind, right ahead):
+then the body is not mirror-symmetric, and swapping the legs is not a symmetry
+of the model. With ``hips_on_one_axis=True`` both hip joints share the pelvis
+centre, as in Walker2d and BipedalWalker, and the two hip points are markers on
+the pelvis (``Biped.hip_points``). SI units; x forward, y up, angles
+counter-clockwise positive.
 
 A joint angle is ``child.angle - parent.angle`` (0 = standing straight):
 
@@ -63,7 +68,10 @@ class BodyConfig:
     shank_length: float = 0.4
     """Knee-to-ankle distance (m); case report Figure 1."""
     hip_spacing: float = 0.2
-    """Distance between the two hip joints on the pelvis (m); left hip behind, right hip ahead."""
+    """Distance between the two hip points on the pelvis (m); left behind, right ahead."""
+    hips_on_one_axis: bool = False
+    """True: both hip joints at the pelvis centre (a mirror-symmetric body), the hip points markers; False: the
+    hip points are the joints (the case report's drawing, where every policy learned a step-to limp)."""
     pelvis_width: float = 0.24
     """Width of the pelvis box (m)."""
     pelvis_height: float = 0.08
@@ -107,7 +115,10 @@ class BodyConfig:
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
-            if name.endswith("_range_deg"):
+            if name == "hips_on_one_axis":
+                if not isinstance(value, bool):
+                    raise ValueError(f"BodyConfig.hips_on_one_axis must be True or False, got {value!r}")
+            elif name.endswith("_range_deg"):
                 ok = (
                     isinstance(value, (tuple, list))
                     and len(value) == 2
@@ -261,7 +272,10 @@ class Biped:
         self._bodies: List[pymunk.Body] = []
         self.pelvis = new_body(lambda b: pymunk.Poly.create_box(b, (c.pelvis_width, c.pelvis_height)), c.pelvis_mass)
         self.pelvis.position = (x, ground_height(x) + c.standing_hip_height)
-        self.hip_anchors = ((-c.hip_spacing / 2, 0.0), (c.hip_spacing / 2, 0.0))
+        self.hip_markers = ((-c.hip_spacing / 2, 0.0), (c.hip_spacing / 2, 0.0))
+        """The case report's two hip points on the pelvis (pelvis coordinates), left and right."""
+        self.hip_anchors = ((0.0, 0.0), (0.0, 0.0)) if c.hips_on_one_axis else self.hip_markers
+        """Where the hip joints sit on the pelvis (pelvis coordinates), left and right."""
         self.thighs: List[pymunk.Body] = []
         self.shanks: List[pymunk.Body] = []
         self.feet: List[pymunk.Body] = []
@@ -414,6 +428,19 @@ class Biped:
             foot_angles=[rows[row][2] for row in self._foot_rows],
             bodies=raw,
         )
+
+    def hip_points(self, state: BodyState) -> List[List[float]]:
+        """World (x, y) of the case report's two hip points in ``state``, left and right.
+
+        With the hips apart these are the hip joints; on one axis, the markers
+        ``hip_spacing`` apart on the pelvis (the joints would give no angle).
+        """
+        if not self.config.hips_on_one_axis:
+            return [state.joints[0][0], state.joints[1][0]]
+        x, y = state.pelvis_position
+        angle = state.pelvis_angle
+        cos, sin = math.cos(angle), math.sin(angle)
+        return [[x + cos * dx - sin * dy, y + sin * dx + cos * dy] for dx, dy in self.hip_markers]
 
     def sole_heights(self, state: BodyState) -> List[float]:
         """World height of each foot's lowest point (m) in ``state``, left and right."""

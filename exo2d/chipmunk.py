@@ -160,18 +160,27 @@ class ContactReader:
         return contacts, slip
 
     def _each_arbiter(self, body: pymunk.Body) -> None:
+        kept: List[BaseException] = []
+
         def collect(arbiter: pymunk.Arbiter) -> None:
-            for point in arbiter.contact_point_set.points:
-                self._speeds.append(abs(body.velocity_at_world_point(point.point_a).x))
+            try:
+                for point in arbiter.contact_point_set.points:
+                    self._speeds.append(abs(body.velocity_at_world_point(point.point_a).x))
+            except BaseException as error:  # Pymunk would print and drop it: raised after the readout
+                kept.append(error)
 
         # Pymunk calls ``collect`` from C, where a Ctrl-C's KeyboardInterrupt would be printed and
-        # dropped: Ctrl-C waits until the readout is done.
+        # dropped: Ctrl-C waits until the readout is done. The mask holds it back in this thread; a
+        # signal sent to the process can still be taken by another thread (numpy's or torch's) and
+        # raised here, so anything raised inside ``collect`` is kept and raised after.
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C) if _CAN_DEFER_SIGNALS else None
         try:
             body.each_arbiter(collect)
         finally:
             if mask is not None:
                 signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if kept:
+            raise kept[0]
 
 
 _callback_errors: List[BaseException] = []

@@ -88,6 +88,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
           f"fall rate {result['fall_rate']:.0%}, episode {result['mean_episode_s']:.1f} s, return {result['mean_return']:.1f}")
     print(f"  steps {result['step_frequency_hz']:.2f}/s, foot slip {100 * result['foot_slip_m_per_step']:.1f} cm per step, "
           f"swing clearance {100 * result['swing_clearance_m']:.1f} cm")
+    print("  " + gait.describe_symmetry(result))
     print("  mean reward terms per step: " + ", ".join(f"{k} {v:+.2f}" for k, v in result["reward_terms"].items()))
     return 0
 

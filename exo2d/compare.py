@@ -32,6 +32,11 @@ import numpy as np
 
 from .activity import ActivityConfig
 from .errors import Exo2DError
+from .gait import gait_stats, symmetry_measures
+
+GAIT_KEYS = ("step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction", "flight_fraction",
+             "step_through")
+"""The gait-lab measures (``exo2d.gait``) each row of the comparison carries."""
 
 CONTROLLERS = ("pd", "rl", "har-rl")
 """The three controllers of the comparison."""
@@ -214,7 +219,7 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
     rows = []
     for controller in controllers:
         for activity in activities:
-            episodes = []
+            episodes, gaits = [], []
             for k in range(config.episodes):
                 recording, labels = None, "none"
                 if controller.told:
@@ -225,12 +230,15 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
                         labels = "har"
                 infos, _ = _run(controller, activity, config.seconds, config.seed + k, recording, har_model, labels)
                 episodes.append(_episode_metrics(infos))
+                gaits.append(gait_stats(infos, [0.0] * len(infos), episodes[-1]["fell"]))
             row: Dict[str, Any] = {"controller": controller.name, "activity": activity}
             for key in ("speed_mps", "metabolic_j_per_kg", "stability_cm"):
                 data = np.array([e[key] for e in episodes], dtype=float)
                 row[key] = float(np.nanmean(data)) if np.isfinite(data).any() else math.nan
                 row[f"{key}_std"] = float(np.nanstd(data)) if np.isfinite(data).any() else math.nan
             row["fall_rate"] = float(np.mean([e["fell"] for e in episodes]))
+            symmetry = symmetry_measures(gaits)
+            row.update({key: symmetry[key] for key in GAIT_KEYS})
             row["adaptation_s"] = adaptation[controller.name]["adaptation_s"]
             row["episodes"] = config.episodes
             rows.append(row)
@@ -246,14 +254,20 @@ def _cell(mean: float, std: float, digits: int = 2) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
+def _percent(value: Optional[float]) -> str:
+    return "-" if value is None else f"{value:.0f}"
+
+
 def markdown_tables(result: Dict[str, Any]) -> str:
     """The comparison as Markdown: per-activity metrics (paper Tables 3-4) and adaptation times (3.3)."""
-    lines = ["| activity | controller | speed (m/s) | metabolic proxy (J/kg/s) | stability (cm) | falls |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| activity | controller | speed (m/s) | metabolic proxy (J/kg/s) | stability (cm) | falls "
+             "| step length SI (%) | step-through |",
+             "|---|---|---|---|---|---|---|---|"]
     for row in sorted(result["rows"], key=lambda r: (COMPARE_ACTIVITIES.index(r["activity"]), CONTROLLERS.index(r["controller"]))):
         lines.append(f"| {row['activity']} | {row['controller']} | {_cell(row['speed_mps'], row['speed_mps_std'])} | "
                      f"{_cell(row['metabolic_j_per_kg'], row['metabolic_j_per_kg_std'])} | "
-                     f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {row['fall_rate']:.0%} |")
+                     f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {row['fall_rate']:.0%} | "
+                     f"{_percent(row.get('step_length_symmetry_pct'))} | {'yes' if row.get('step_through') else 'no'} |")
     change = " then ".join(f"{label} {seconds:g} s" for label, seconds in result["config"]["adaptation_schedule"])
     lines += ["", f"Adaptation ({change}):", "",
               "| controller | adaptation time (s) | settled | fell | HAR label after the change (s) |", "|---|---|---|---|---|"]
@@ -263,5 +277,6 @@ def markdown_tables(result: Dict[str, Any]) -> str:
                      f"{a['settled']}/{a['episodes']} | {a['fell']}/{a['episodes']} | {delay} |")
     c = result["config"]
     lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds {c['seed']}-{c['seed'] + c['episodes'] - 1}); "
-              "mean ± standard deviation over episodes."]
+              "mean ± standard deviation over episodes; step length SI: the symmetry index of the left and right "
+              "step lengths (0 % symmetric, 200 % a step-to gait), footfalls pooled over the episodes."]
     return "\n".join(lines)

@@ -49,6 +49,10 @@ class EnvConfig:
     """Measure joint work, the ZMP and its stability margin every step (into ``info``; on whenever eq. 10 is used)."""
     gait: GaitConfig = field(default_factory=GaitConfig)
     """A gait clock and an imitation term (not in the case report; off by default)."""
+    mirror_phase: bool = False
+    """Phase-based mirroring (needs the gait clock): in the second half of each stride the observation is the
+    mirrored one (left and right swapped, the clock half a stride on) and the action's halves are swapped, so
+    one policy acts for "the leg that started the stride" and both legs get the same control."""
     control_hz: float = 30.0
     """Actions per second (a 0.3 s step, as in the authors' code, learned nothing better and ran 7-30x slower)."""
     physics_hz: float = 240.0
@@ -144,6 +148,10 @@ class EnvConfig:
             raise ValueError(f"EnvConfig.flight_limit_s must be None or a number > 0, got {self.flight_limit_s!r}")
         if self.action_mode == "residual" and not self.gait.enabled:
             raise ValueError("EnvConfig.action_mode 'residual' needs gait=GaitConfig(clock_hz=...) > 0")
+        if not isinstance(self.mirror_phase, bool):
+            raise ValueError(f"EnvConfig.mirror_phase must be True or False, got {self.mirror_phase!r}")
+        if self.mirror_phase and not self.gait.enabled:
+            raise ValueError("EnvConfig.mirror_phase needs gait=GaitConfig(clock_hz=...) > 0 (it mirrors half a stride)")
         if self.switch_rule == "clock" and not self.gait.enabled:
             raise ValueError("EnvConfig.switch_rule 'clock' needs gait=GaitConfig(clock_hz=...) > 0")
         if self.min_speed_mps is not None and not (isinstance(self.min_speed_mps, (int, float)) and self.min_speed_mps > 0):
@@ -170,6 +178,19 @@ class EnvConfig:
     def max_episode_steps(self) -> int:
         """Control steps in a full episode."""
         return int(math.ceil(self.max_episode_seconds * self.control_hz - 1e-9))
+
+
+CLOCK_INDEX = 34
+"""Index of ``clock_sin`` in the observation (``clock_cos`` follows)."""
+
+
+def _mirror_order(size: int) -> List[int]:
+    """For each observation entry, the entry it comes from in the mirrored observation (left and right swapped)."""
+    order = list(range(size))
+    for left, right, count in ((0, 6, 6), (17, 20, 3), (23, 26, 3), (29, 30, 1), (31, 32, 1)):
+        for k in range(count):
+            order[left + k], order[right + k] = right + k, left + k
+    return order
 
 
 def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
@@ -305,6 +326,8 @@ class Exo2DEnv(gym.Env):
         held = np.array([0.0 if joint in config.stance_actuated else 1.0 for joint in JOINTS])
         self._stance_stiffness = tuple((np.array(config.stance_stiffness) * held).tolist())
         self._stance_damping = tuple((np.array(config.stance_damping) * held).tolist())
+        self._mirror_order = _mirror_order(len(self.observation_names)) if config.mirror_phase else None
+        self._mirrored = False
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
         self.biped: Optional[Biped] = None
@@ -353,7 +376,7 @@ class Exo2DEnv(gym.Env):
         if c.alternate_legs:
             stance = 1 - self._moving
             self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
-        self._set_positions(self._state.joints)
+        self._set_positions(self._state)
         self._read_contacts()
         self._last_terms = {name: 0.0 for name in self._term_names()}
         self._measures: Dict[str, float] = {}
@@ -371,6 +394,8 @@ class Exo2DEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         action = self._check_action(action)
         c = self.config
+        if self._mirrored:  # the policy saw the mirrored body: its first half is for the right leg
+            action = action[3:] + action[:3]
         moving = self._moving
         # Each joint's torque limit this step: 0 for the stance leg's held joints with leg alternation.
         limits = self._torque_limits[moving] if c.alternate_legs else self._torque_limits[2]
@@ -413,7 +438,7 @@ class Exo2DEnv(gym.Env):
         previous_state = self._state
         self._state = state
         self._world_soles = self.biped.sole_heights(state)  # for info and the ZMP's ground line
-        self._set_positions(state.joints)
+        self._set_positions(state)
         self._read_contacts()
         emphasis = c.activity.emphasis_of(self._activity) if self._activity is not None else None
         speed_emphasis = emphasis.speed if emphasis is not None else 1.0
@@ -421,7 +446,8 @@ class Exo2DEnv(gym.Env):
         if c.reward_model != "har":
             p = self._points
             leg = p[scored]
-            terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, p[0][0], p[1][0], c.reward, self._control_dt).as_dict()
+            hip_l, hip_r = self._hip_points
+            terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, hip_l, hip_r, c.reward, self._control_dt).as_dict()
             if emphasis is not None:
                 terms["forward"] *= speed_emphasis
             if c.gait.imitation_weight > 0:
@@ -534,11 +560,16 @@ class Exo2DEnv(gym.Env):
         self._contacts, self._slip = self.biped.foot_contacts()
         self._contacts_down = any(self._contacts)
 
-    def _set_positions(self, joints: List[List[List[float]]]) -> None:
-        """Store the joints (2 x 3 x (x, y), world) in the reward frame, where y = 0 is the standing hip height."""
+    def _set_positions(self, state) -> None:
+        """Store the joints and the two hip points of ``state`` in the reward frame (y = 0: standing hip height)."""
+        joints = state.joints
         ground = self.course.height_at(0.5 * (joints[0][0][0] + joints[1][0][0]))
         offset = ground + self._standing_hip_height
         self._points = [[[x, y - offset] for x, y in leg] for leg in joints]
+        if self.config.body.hips_on_one_axis:
+            self._hip_points = [[x, y - offset] for x, y in self.biped.hip_points(state)]
+        else:  # the hip points are the hip joints
+            self._hip_points = [self._points[0][0], self._points[1][0]]
 
     def _update_moving_leg(self) -> None:
         """Decide, at this step boundary, which leg the next action drives."""
@@ -590,6 +621,11 @@ class Exo2DEnv(gym.Env):
             values += (math.sin(angle), math.cos(angle))
         if c.activity.one_hot:
             values += [1.0 if name == self._label else 0.0 for name in ACTIVITIES]
+        self._mirrored = c.mirror_phase and (self._time * c.gait.clock_hz) % 1.0 >= 0.5
+        if self._mirrored:  # left and right swapped; the clock half a stride on (sin and cos negated)
+            values = [values[i] for i in self._mirror_order]
+            values[CLOCK_INDEX] = -values[CLOCK_INDEX]
+            values[CLOCK_INDEX + 1] = -values[CLOCK_INDEX + 1]
         obs = np.array(values, dtype=np.float32)
         np.maximum(obs, self._obs_low, out=obs)  # clip to the bounds (np.clip is slower on small arrays)
         return np.minimum(obs, self._obs_high, out=obs)

@@ -177,6 +177,8 @@ WALK_ENV: Dict[str, Any] = {
     "alternate_legs": False,
     "switch_rule": "clock",
     "gait": {"clock_hz": 0.9, "slip_weight": 20.0},
+    "body": {"hips_on_one_axis": True},
+    "mirror_phase": True,
 }
 
 WALK = Preset(

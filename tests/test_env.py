@@ -14,7 +14,8 @@ import exo2d
 from exo2d import chipmunk
 from exo2d.body import Biped, BodyConfig
 from exo2d.env import Exo2DEnv, observation_names
-from exo2d.reward import GROUND_POS, reward_terms
+from exo2d.reward import GROUND_POS, hip_inclination_deg, reward_terms
+from exo2d.shaping import GaitConfig
 
 
 def rollout(env, actions, seed):
@@ -235,6 +236,8 @@ def test_out_of_range_actions_are_clipped():
         ({"max_episode_seconds": 0}, "max_episode_seconds"),
         ({"stance_stiffness": (1.0, 2.0)}, "stance_stiffness"),
         ({"first_moving_leg": "middle"}, "first_moving_leg"),
+        ({"mirror_phase": True}, "mirror_phase needs gait"),
+        ({"mirror_phase": "yes", "gait": GaitConfig(clock_hz=1.0)}, "mirror_phase must be"),
         ({"speed": 3}, "unknown Exo2DEnv option"),
         ({"body": BodyConfig(thigh_length=0.45), "alternate_legs": "yes"}, "alternate_legs"),
     ],
@@ -251,6 +254,7 @@ def test_invalid_config_is_refused_by_name(kwargs, message):
         ({"max_knee_torque": float("nan")}, "max_knee_torque"),
         ({"knee_range_deg": (0.0, -140.0)}, "knee_range_deg"),
         ({"hip_range_deg": (10.0, 120.0)}, "contain 0"),
+        ({"hips_on_one_axis": 1}, "hips_on_one_axis"),
     ],
 )
 def test_invalid_body_parameters_are_refused_by_name(kwargs, message):
@@ -515,3 +519,58 @@ def test_the_direct_chipmunk_paths_give_exactly_the_public_apis_numbers(monkeypa
         records.append(_episode_record(env, seed=5, steps=150, scale=0.5))
         assert env.biped._reader.fast is fast and env.biped._contact_reader.fast is fast and env._stepper.fast is fast
     assert records[0] == records[1]
+
+
+def test_hips_on_one_axis_share_the_pelvis_centre_and_the_inclination_uses_markers_on_the_pelvis():
+    env = Exo2DEnv(body=BodyConfig(hips_on_one_axis=True), alternate_legs=False)
+    env.reset(seed=3)
+    for action in random_actions(20, seed=3):
+        _, _, _, _, info = env.step(action)
+    hips = env.joint_positions()[:, 0]
+    assert np.allclose(hips[0], hips[1], atol=2e-3)  # one axis (up to the pivots' constraint error)
+    markers = env.biped.hip_points(env.biped.state())
+    (lx, ly), (rx, ry) = markers
+    assert math.hypot(rx - lx, ry - ly) == pytest.approx(0.2)
+    pelvis_tilt = math.degrees(env.biped.state().pelvis_angle)
+    assert hip_inclination_deg(*markers) == pytest.approx(pelvis_tilt, abs=1e-9)
+    assert info["reward_terms"]["inclination"] == pytest.approx(2.0 * max(0.0, 1 - abs(pelvis_tilt) / 45.0))
+
+
+def test_phase_mirroring_is_the_same_physics_seen_with_left_and_right_swapped():
+    """The mirrored env, given the swapped action in the second half of each stride, moves exactly as the plain
+    one; its observation there is the plain one with the legs swapped and the clock half a stride on."""
+    options = dict(body=BodyConfig(hips_on_one_axis=True), alternate_legs=False, action_mode="residual",
+                   residual_range_rad=0.25, switch_rule="clock", gait=GaitConfig(clock_hz=0.9))
+    plain, mirrored = Exo2DEnv(**options), Exo2DEnv(mirror_phase=True, **options)
+    names = plain.observation_names
+
+    def other_side(name):
+        for a, b in (("l_", "r_"), ("r_", "l_")):
+            if name.startswith(a):
+                return b + name[2:]
+        for a, b in (("_left", "_right"), ("_right", "_left")):
+            if name.endswith(a):
+                return name[: -len(a)] + b
+        return name
+
+    swap = [names.index(other_side(n)) for n in names]
+    obs_p, _ = plain.reset(seed=4)
+    obs_m, _ = mirrored.reset(seed=4)
+    halves = set()
+    for step, action in enumerate(random_actions(60, seed=4)):
+        phase = (step / 30 * 0.9) % 1.0
+        second_half = phase >= 0.5
+        halves.add(second_half)
+        if second_half:
+            expected = obs_p[swap]
+            expected[names.index("clock_sin")] *= -1
+            expected[names.index("clock_cos")] *= -1
+            assert np.array_equal(obs_m, expected)
+            action_m = np.concatenate([action[3:], action[:3]])
+        else:
+            assert np.array_equal(obs_m, obs_p)
+            action_m = action
+        obs_p, r_p, *_ = plain.step(action)
+        obs_m, r_m, *_ = mirrored.step(action_m)
+        assert r_m == r_p
+    assert halves == {False, True}
