@@ -15,7 +15,7 @@ from gymnasium import spaces
 from .activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, activity_of_label
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
 from .chipmunk import SpaceStepper
-from .har_reward import (HAR_TERM_NAMES, HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
+from .har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
                          support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
 from .shaping import GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
@@ -334,7 +334,7 @@ class Exo2DEnv(gym.Env):
         self._activity: Optional[str] = None
         self._label: Optional[str] = None
         self._measures: Dict[str, float] = {}
-        self._last_terms: Dict[str, float] = {name: 0.0 for name in self._term_names()}
+        self._last_terms: Dict[str, float] = {}
 
     # -- Gymnasium API -----------------------------------------------------------------------
 
@@ -378,8 +378,8 @@ class Exo2DEnv(gym.Env):
             self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
         self._set_positions(self._state)
         self._read_contacts()
-        self._last_terms = {name: 0.0 for name in self._term_names()}
         self._measures: Dict[str, float] = {}
+        self._last_terms = self._zero_terms()
         self._last_obs = self._observation()
         info = {"moving_leg": None, "next_moving_leg": LEGS[self._moving], "distance": 0.0, "fell": False,
                 "physics_blowup": False, "time": 0.0, **self._feet_info()}
@@ -393,97 +393,139 @@ class Exo2DEnv(gym.Env):
         if self.biped is None:
             raise RuntimeError("call reset() before step()")
         action = self._check_action(action)
+        moving = self._moving
+        scored = moving if self.config.reward_leg == "moving" else 1 - moving
+        hip_prev_x = self._points[scored][0][0]
+        previous = self._state
+        # 1. the action drives the actuators
+        self._actuate(action, moving)
+        # 2. the physics runs for one control step
+        impulses = self._simulate()
+        truncated = self._steps >= self._max_steps
+        # 3. the body is read out; a blow-up ends the episode with the last finite observation
+        state = self.biped.state()
+        if self._blew_up(state):
+            self._last_terms = dict.fromkeys(self._last_terms, 0.0)
+            return self._last_obs.copy(), 0.0, True, truncated, self._info(moving, fell=False, blowup=True)
+        self._read_out(state)
+        # 4. measures, then the reward (the HAR paper's terms use the measures)
+        if self.config.measures_effort:
+            self._measures = self._measure(previous, self._joint_work(impulses, previous.joint_velocities))
+        self._last_terms = self._get_rew(scored, hip_prev_x)
+        reward = float(sum(self._last_terms.values()))
+        # 5. the episode's end, from the body's state
+        fell, flight, too_slow = self._episode_end()
+        # 6. the moving leg and the activity for the next step
+        self._update_moving_leg()
+        if self._time >= self._next_activity_s - 1e-9:
+            self._draw_next_activity()
+        # 7. what the policy sees, and the info
+        self._last_obs = self._observation()
+        info = self._info(moving, fell=fell, blowup=False)
+        info["flight"] = flight
+        info["too_slow"] = too_slow
+        if self.render_mode == "human" and not (flight or too_slow):
+            self.render()
+        return self._last_obs.copy(), reward, fell or flight or too_slow, truncated, info
+
+    def _get_rew(self, scored: int, hip_prev_x: float) -> Dict[str, float]:
+        """The reward's terms for the step just taken; the reward is their sum. A student's place to edit.
+
+        ``scored`` is the leg the case report's terms are evaluated on and
+        ``hip_prev_x`` its hip's x before the step. Every term added here shows
+        up in ``info["reward_terms"]`` (its names are taken from this method at
+        reset), in the renderer's panel and in the evaluation's means.
+        """
+        c = self.config
+        emphasis = self._emphasis()
+        terms: Dict[str, float] = {}
+        if c.reward_model != "har":
+            leg = self._points[scored]
+            hip_l, hip_r = self._hip_points
+            terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, hip_l, hip_r, c.reward, self._control_dt).as_dict()
+            if emphasis is not None:
+                terms["forward"] *= emphasis.speed
+            if c.gait.imitation_weight > 0:
+                reference = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction)
+                terms["imitation"] = r_imitation(self._state.joint_angles, reference, c.gait)
+            if c.gait.slip_weight > 0:
+                terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
+        if c.reward_model != "case_report":
+            m = self._measures
+            terms.update(har_reward_terms(m["v_forward_mps"], m["metabolic_w_per_kg"], m["stability_cm"], c.har_reward,
+                                          emphasis.speed if emphasis is not None else 1.0,
+                                          emphasis.stability if emphasis is not None else 1.0))
+        return terms
+
+    def _emphasis(self):
+        """The current activity's reward emphasis (None without activities)."""
+        return self.config.activity.emphasis_of(self._activity) if self._activity is not None else None
+
+    def _actuate(self, action: List[float], moving: int) -> None:
+        """Turn the action into motor torques or servo rates (plain floats: numpy's per-call cost outweighs six numbers)."""
         c = self.config
         if self._mirrored:  # the policy saw the mirrored body: its first half is for the right leg
             action = action[3:] + action[:3]
-        moving = self._moving
         # Each joint's torque limit this step: 0 for the stance leg's held joints with leg alternation.
         limits = self._torque_limits[moving] if c.alternate_legs else self._torque_limits[2]
-        # Plain floats, joint by joint: on six numbers numpy's per-call cost outweighs the arithmetic.
         if c.action_mode == "torque":
             self.biped.set_torques([a * limit for a, limit in zip(action, limits)])
-        else:
-            if c.action_mode == "position":  # the action spans each joint's range
-                target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._ranges)]
-            else:  # residual: around the reference pose of the coming step, within each joint's range
-                phase = (self._time + self._control_dt) * c.gait.clock_hz
-                reference = reference_pose(phase, c.gait.stance_fraction)
-                target = [min(max(q + a * c.residual_range_rad, low), high)
-                          for q, a, (low, high) in zip(reference, action, self._ranges)]
-            rates = [min(max(c.servo_gain * (q_target - q), -speed), speed)
-                     for q_target, q, speed in zip(target, self._state.joint_angles, self._max_speeds)]
-            self.biped.set_servos(rates, limits)
-        scored = moving if c.reward_leg == "moving" else 1 - moving
-        hip_prev_x = self._points[scored][0][0]
+            return
+        if c.action_mode == "position":  # the action spans each joint's range
+            target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._ranges)]
+        else:  # residual: around the reference pose of the coming step, within each joint's range
+            phase = (self._time + self._control_dt) * c.gait.clock_hz
+            reference = reference_pose(phase, c.gait.stance_fraction)
+            target = [min(max(q + a * c.residual_range_rad, low), high)
+                      for q, a, (low, high) in zip(reference, action, self._ranges)]
+        rates = [min(max(c.servo_gain * (q_target - q), -speed), speed)
+                 for q_target, q, speed in zip(target, self._state.joint_angles, self._max_speeds)]
+        self.biped.set_servos(rates, limits)
+
+    def _simulate(self) -> Optional[np.ndarray]:
+        """Run the physics substeps of one control step; the motors' impulses per substep when effort is measured."""
         impulses = None
-        if c.measures_effort:
+        if self.config.measures_effort:
             impulses = np.empty((self._substeps, 6))
             for k in range(self._substeps):
                 self._stepper.step(self._dt)
                 impulses[k] = self.biped.motor_impulses()
         else:
             self._stepper.step(self._dt, self._substeps)
-        self._time = (self._steps + 1) * self._control_dt
         self._steps += 1
+        self._time = self._steps * self._control_dt
         self._swing_time += self._control_dt
-        truncated = self._steps >= self._max_steps
+        return impulses
 
-        state = self.biped.state()
+    def _blew_up(self, state) -> bool:
+        """Whether the physics blew up: a NaN, the pelvis faster than ``max_body_speed`` or a segment spinning."""
+        c = self.config
         vx, vy = state.pelvis_velocity
         speed2 = vx ** 2 + vy ** 2 if state.finite else math.inf
-        if speed2 > c.max_body_speed ** 2 or state.max_angular_speed > c.max_angular_speed:
-            self._last_terms = {name: 0.0 for name in self._last_terms}
-            info = self._info(moving, fell=False, blowup=True)
-            return self._last_obs.copy(), 0.0, True, truncated, info
-        previous_state = self._state
+        return speed2 > c.max_body_speed ** 2 or state.max_angular_speed > c.max_angular_speed
+
+    def _read_out(self, state) -> None:
+        """Take ``state`` as the body's state: joint points, soles, contacts, time in the air."""
         self._state = state
         self._world_soles = self.biped.sole_heights(state)  # for info and the ZMP's ground line
         self._set_positions(state)
         self._read_contacts()
-        emphasis = c.activity.emphasis_of(self._activity) if self._activity is not None else None
-        speed_emphasis = emphasis.speed if emphasis is not None else 1.0
-        terms: Dict[str, float] = {}
-        if c.reward_model != "har":
-            p = self._points
-            leg = p[scored]
-            hip_l, hip_r = self._hip_points
-            terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, hip_l, hip_r, c.reward, self._control_dt).as_dict()
-            if emphasis is not None:
-                terms["forward"] *= speed_emphasis
-            if c.gait.imitation_weight > 0:
-                reference = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction)
-                terms["imitation"] = r_imitation(state.joint_angles, reference, c.gait)
-            if c.gait.slip_weight > 0:
-                terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
-        if c.measures_effort:
-            self._measures = self._measure(previous_state, self._joint_work(impulses, previous_state.joint_velocities))
-            if c.reward_model != "case_report":
-                terms.update(har_reward_terms(
-                    self._measures["v_forward_mps"], self._measures["metabolic_w_per_kg"], self._measures["stability_cm"],
-                    c.har_reward, speed_emphasis, emphasis.stability if emphasis is not None else 1.0))
-        self._last_terms = terms
-        reward = float(sum(terms.values()))
         self._airborne_s = 0.0 if self._contacts_down else self._airborne_s + self._control_dt
-        self._update_moving_leg()
-        if self._time >= self._next_activity_s - 1e-9:
-            self._draw_next_activity()
-        obs = self._observation()
-        self._last_obs = obs
-        pelvis_height, pelvis_angle = obs[12:14].tolist()
-        tilt = abs(math.degrees(pelvis_angle))
-        fell = bool(pelvis_height < c.fall_height or tilt > c.fall_tilt_deg)
+
+    def _episode_end(self) -> Tuple[bool, bool, bool]:
+        """(fell, flight, too slow), decided from the body's state; moves the minimum-speed line on."""
+        c = self.config
+        (hip_l, _, _), (hip_r, _, _) = self._points
+        pelvis_height = 0.5 * (hip_l[1] + hip_r[1])
+        fell = pelvis_height < c.fall_height or abs(math.degrees(self._state.pelvis_angle)) > c.fall_tilt_deg
         flight = c.flight_limit_s is not None and self._airborne_s >= c.flight_limit_s - 1e-9
+        too_slow = False
         if c.min_speed_mps is not None:  # the line moves at min_speed_mps times the activity's speed emphasis
+            emphasis = self._emphasis()
+            speed_emphasis = emphasis.speed if emphasis is not None else 1.0
             self._required_m += c.min_speed_mps * speed_emphasis * self._control_dt
-        too_slow = c.min_speed_mps is not None and speed_emphasis > 0 and self.distance < self._required_m
-        info = self._info(moving, fell=fell, blowup=False)
-        info["flight"] = bool(flight)
-        info["too_slow"] = bool(too_slow)
-        if flight or too_slow:
-            return obs.copy(), reward, True, truncated, info
-        if self.render_mode == "human":
-            self.render()
-        return obs.copy(), reward, fell, truncated, info
+            too_slow = speed_emphasis > 0 and self.distance < self._required_m
+        return bool(fell), bool(flight), bool(too_slow)
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode is None:
@@ -650,15 +692,14 @@ class Exo2DEnv(gym.Env):
         self._obs_low, self._obs_high = low, high
         return spaces.Box(low, high, dtype=np.float32)
 
-    def _term_names(self) -> Tuple[str, ...]:
-        """Names of the reward terms this config's reward is made of."""
-        c = self.config
-        names: Tuple[str, ...] = ()
-        if c.reward_model != "har":
-            names = TERM_NAMES + (("imitation",) if c.gait.imitation_weight > 0 else ()) + (("slip",) if c.gait.slip_weight > 0 else ())
-        if c.reward_model != "case_report":
-            names += HAR_TERM_NAMES
-        return names
+    def _zero_terms(self) -> Dict[str, float]:
+        """The reward's terms at 0, named by ``_get_rew`` itself (evaluated on the state at reset and discarded)."""
+        measures = self._measures
+        if self.config.measures_effort:  # the HAR paper's terms need the step's measures: none taken yet
+            self._measures = self._measure(self._state, 0.0)
+        names = self._get_rew(0, self._points[0][0][0])
+        self._measures = measures
+        return dict.fromkeys(names, 0.0)
 
     def _joint_work(self, impulses: np.ndarray, start_velocities: np.ndarray) -> float:
         """Actuator work over the step (J): sum over substeps and joints of |impulse * joint speed|.
