@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Dict, Tuple
 
-from .errors import check_numbers
+from .errors import Exo2DError, check_numbers
 
 ACTIVITIES = ("walk", "stairs_up", "stairs_down", "slope", "stand")
 """The env's activities, in the order of the observation's one-hot."""
@@ -50,7 +50,7 @@ def activity_of_label(label: str) -> str:
         return HAR_LABEL_TO_ACTIVITY[label]
     except KeyError:
         known = sorted(set(ACTIVITIES) | set(HAR_LABEL_TO_ACTIVITY))
-        raise ValueError(f"unknown activity {label!r}: expected one of {', '.join(known)}") from None
+        raise Exo2DError(f"unknown activity {label!r}: expected one of {', '.join(known)}") from None
 
 
 @dataclass(frozen=True)
@@ -101,15 +101,15 @@ class ActivityConfig:
 
     def __post_init__(self) -> None:
         if self.activity is not None and self.activity != "random" and self.activity not in ACTIVITIES:
-            raise ValueError(f"ActivityConfig.activity must be None, 'random' or one of {', '.join(ACTIVITIES)}, got {self.activity!r}")
+            raise Exo2DError(f"ActivityConfig.activity must be None, 'random' or one of {', '.join(ACTIVITIES)}, got {self.activity!r}")
         if not isinstance(self.in_observation, bool):
-            raise ValueError(f"ActivityConfig.in_observation must be True or False, got {self.in_observation!r}")
+            raise Exo2DError(f"ActivityConfig.in_observation must be True or False, got {self.in_observation!r}")
         if not (isinstance(self.choices, (tuple, list)) and self.choices and set(self.choices) <= set(ACTIVITIES)):
-            raise ValueError(f"ActivityConfig.choices must name activities among {', '.join(ACTIVITIES)}, got {self.choices!r}")
+            raise Exo2DError(f"ActivityConfig.choices must name activities among {', '.join(ACTIVITIES)}, got {self.choices!r}")
         check_numbers(self, ("period_s", "terrain_lead_m"))
         names = [name for name, _ in self.emphasis]
         if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
-            raise ValueError(f"ActivityConfig.emphasis must give one Emphasis for each of {', '.join(ACTIVITIES)}, got {self.emphasis!r}")
+            raise Exo2DError(f"ActivityConfig.emphasis must give one Emphasis for each of {', '.join(ACTIVITIES)}, got {self.emphasis!r}")
 
     @property
     def enabled(self) -> bool:

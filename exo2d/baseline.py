@@ -27,6 +27,7 @@ from typing import Any, Dict, Sequence
 
 import numpy as np
 
+from .errors import Exo2DError
 from .shaping import swing_leg
 
 
@@ -60,9 +61,9 @@ class PDConfig:
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise ValueError(f"PDConfig.{name} must be a finite number, got {value!r}")
+                raise Exo2DError(f"PDConfig.{name} must be a finite number, got {value!r}")
         if not (self.clock_hz > 0 and self.residual_range_rad > 0):
-            raise ValueError("PDConfig.clock_hz and residual_range_rad must be > 0")
+            raise Exo2DError("PDConfig.clock_hz and residual_range_rad must be > 0")
 
     @classmethod
     def from_vector(cls, p: Sequence[float]) -> "PDConfig":
@@ -100,7 +101,7 @@ class PDWalker:
         names = list(observation_names)
         missing = [n for n in ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx") if n not in names]
         if missing:
-            raise ValueError(f"PDWalker needs an env with a gait clock (gait=GaitConfig(clock_hz=...)); missing {missing}")
+            raise Exo2DError(f"PDWalker needs an env with a gait clock (gait=GaitConfig(clock_hz=...)); missing {missing}")
         self.config = config
         self._i = {name: names.index(name) for name in
                    ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx", "pelvis_angular_velocity", "l_foot_x", "r_foot_x")}

@@ -35,6 +35,7 @@ import numpy as np
 import pymunk
 
 from .chipmunk import BodyReader, ContactReader, float_setter
+from .errors import Exo2DError
 
 LEGS = ("left", "right")
 """Leg names, in the action's order."""
@@ -117,7 +118,7 @@ class BodyConfig:
         for name, value in asdict(self).items():
             if name == "hips_on_one_axis":
                 if not isinstance(value, bool):
-                    raise ValueError(f"BodyConfig.hips_on_one_axis must be True or False, got {value!r}")
+                    raise Exo2DError(f"BodyConfig.hips_on_one_axis must be True or False, got {value!r}")
             elif name.endswith("_range_deg"):
                 ok = (
                     isinstance(value, (tuple, list))
@@ -126,11 +127,11 @@ class BodyConfig:
                     and value[0] < value[1]
                 )
                 if not ok:
-                    raise ValueError(f"BodyConfig.{name} must be (low, high) degrees with low < high, got {value!r}")
+                    raise Exo2DError(f"BodyConfig.{name} must be (low, high) degrees with low < high, got {value!r}")
                 if not value[0] <= 0.0 <= value[1]:
-                    raise ValueError(f"BodyConfig.{name} must contain 0 (the standing pose), got {value!r}")
+                    raise Exo2DError(f"BodyConfig.{name} must contain 0 (the standing pose), got {value!r}")
             elif isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-                raise ValueError(f"BodyConfig.{name} must be a finite number > 0, got {value!r}")
+                raise Exo2DError(f"BodyConfig.{name} must be a finite number > 0, got {value!r}")
 
     @classmethod
     def for_person(cls, height_m: float, mass_kg: float, **overrides: float) -> "BodyConfig":
@@ -143,7 +144,7 @@ class BodyConfig:
         """
         for name, value in (("height_m", height_m), ("mass_kg", mass_kg)):
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a number > 0, got {value!r}")
+                raise Exo2DError(f"{name} must be a number > 0, got {value!r}")
         base = cls()
         k_length, k_mass = height_m / DEFAULT_HEIGHT_M, mass_kg / DEFAULT_MASS_KG
         lengths = ("thigh_length", "shank_length", "hip_spacing", "pelvis_width", "pelvis_height", "ankle_height",

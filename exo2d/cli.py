@@ -12,6 +12,7 @@ import sys
 from typing import List, Optional
 
 from . import __version__
+from .errors import Exo2DError
 
 
 def _positive_float(text: str) -> float:
@@ -373,7 +374,7 @@ def main(argv: Optional[List[str]] = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (ValueError, OSError) as exc:  # Exo2DError is a ValueError
+    except (Exo2DError, OSError) as exc:  # our own error type only: a bug in your code keeps its traceback
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"exo2d: error: {message}", file=sys.stderr)
         return 2

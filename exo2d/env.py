@@ -15,6 +15,7 @@ from gymnasium import spaces
 from .activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, activity_of_label
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
 from .chipmunk import SpaceStepper
+from .errors import Exo2DError
 from .har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
                          support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
@@ -108,61 +109,61 @@ class EnvConfig:
         for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", Terrain), ("gait", GaitConfig),
                            ("activity", ActivityConfig), ("har_reward", HARRewardConfig)):
             if not isinstance(getattr(self, name), kind):
-                raise ValueError(f"EnvConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+                raise Exo2DError(f"EnvConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
         positive = ("control_hz", "physics_hz", "max_episode_seconds", "switch_period_s", "min_swing_s",
                     "max_swing_s", "fall_tilt_deg", "max_body_speed", "max_angular_speed")
         for name in positive:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-                raise ValueError(f"EnvConfig.{name} must be a finite number > 0, got {value!r}")
+                raise Exo2DError(f"EnvConfig.{name} must be a finite number > 0, got {value!r}")
         for name in ("touchdown_ahead_m", "fall_height", "reset_noise_rad"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"EnvConfig.{name} must be a finite number, got {value!r}")
+                raise Exo2DError(f"EnvConfig.{name} must be a finite number, got {value!r}")
         if self.reset_noise_rad < 0:
-            raise ValueError(f"EnvConfig.reset_noise_rad must be >= 0, got {self.reset_noise_rad!r}")
+            raise Exo2DError(f"EnvConfig.reset_noise_rad must be >= 0, got {self.reset_noise_rad!r}")
         ratio = self.physics_hz / self.control_hz
         if abs(ratio - round(ratio)) > 1e-9:
-            raise ValueError(
+            raise Exo2DError(
                 f"EnvConfig.physics_hz ({self.physics_hz!r}) must be a whole multiple of control_hz ({self.control_hz!r})"
             )
         if not isinstance(self.alternate_legs, bool):
-            raise ValueError(f"EnvConfig.alternate_legs must be True or False, got {self.alternate_legs!r}")
+            raise Exo2DError(f"EnvConfig.alternate_legs must be True or False, got {self.alternate_legs!r}")
         if self.action_mode not in ACTION_MODES:
-            raise ValueError(f"EnvConfig.action_mode must be one of {', '.join(ACTION_MODES)}, got {self.action_mode!r}")
+            raise Exo2DError(f"EnvConfig.action_mode must be one of {', '.join(ACTION_MODES)}, got {self.action_mode!r}")
         if not (isinstance(self.servo_gain, (int, float)) and self.servo_gain > 0):
-            raise ValueError(f"EnvConfig.servo_gain must be a number > 0, got {self.servo_gain!r}")
+            raise Exo2DError(f"EnvConfig.servo_gain must be a number > 0, got {self.servo_gain!r}")
         if self.switch_rule not in SWITCH_RULES:
-            raise ValueError(f"EnvConfig.switch_rule must be one of {', '.join(SWITCH_RULES)}, got {self.switch_rule!r}")
+            raise Exo2DError(f"EnvConfig.switch_rule must be one of {', '.join(SWITCH_RULES)}, got {self.switch_rule!r}")
         if self.reward_model not in REWARD_MODELS:
-            raise ValueError(f"EnvConfig.reward_model must be one of {', '.join(REWARD_MODELS)}, got {self.reward_model!r}")
+            raise Exo2DError(f"EnvConfig.reward_model must be one of {', '.join(REWARD_MODELS)}, got {self.reward_model!r}")
         if not isinstance(self.measure_effort, bool):
-            raise ValueError(f"EnvConfig.measure_effort must be True or False, got {self.measure_effort!r}")
+            raise Exo2DError(f"EnvConfig.measure_effort must be True or False, got {self.measure_effort!r}")
         if self.reward_leg not in ("moving", "stance"):
-            raise ValueError(f"EnvConfig.reward_leg must be 'moving' or 'stance', got {self.reward_leg!r}")
+            raise Exo2DError(f"EnvConfig.reward_leg must be 'moving' or 'stance', got {self.reward_leg!r}")
         if self.first_moving_leg not in LEGS:
-            raise ValueError(f"EnvConfig.first_moving_leg must be 'left' or 'right', got {self.first_moving_leg!r}")
+            raise Exo2DError(f"EnvConfig.first_moving_leg must be 'left' or 'right', got {self.first_moving_leg!r}")
         if not (isinstance(self.stance_actuated, (tuple, list)) and set(self.stance_actuated) <= set(JOINTS)):
-            raise ValueError(f"EnvConfig.stance_actuated must name joints among {', '.join(JOINTS)}, got {self.stance_actuated!r}")
+            raise Exo2DError(f"EnvConfig.stance_actuated must name joints among {', '.join(JOINTS)}, got {self.stance_actuated!r}")
         if self.flight_limit_s is not None and not (isinstance(self.flight_limit_s, (int, float)) and self.flight_limit_s > 0):
-            raise ValueError(f"EnvConfig.flight_limit_s must be None or a number > 0, got {self.flight_limit_s!r}")
+            raise Exo2DError(f"EnvConfig.flight_limit_s must be None or a number > 0, got {self.flight_limit_s!r}")
         if self.action_mode == "residual" and not self.gait.enabled:
-            raise ValueError("EnvConfig.action_mode 'residual' needs gait=GaitConfig(clock_hz=...) > 0")
+            raise Exo2DError("EnvConfig.action_mode 'residual' needs gait=GaitConfig(clock_hz=...) > 0")
         if not isinstance(self.mirror_phase, bool):
-            raise ValueError(f"EnvConfig.mirror_phase must be True or False, got {self.mirror_phase!r}")
+            raise Exo2DError(f"EnvConfig.mirror_phase must be True or False, got {self.mirror_phase!r}")
         if self.mirror_phase and not self.gait.enabled:
-            raise ValueError("EnvConfig.mirror_phase needs gait=GaitConfig(clock_hz=...) > 0 (it mirrors half a stride)")
+            raise Exo2DError("EnvConfig.mirror_phase needs gait=GaitConfig(clock_hz=...) > 0 (it mirrors half a stride)")
         if self.switch_rule == "clock" and not self.gait.enabled:
-            raise ValueError("EnvConfig.switch_rule 'clock' needs gait=GaitConfig(clock_hz=...) > 0")
+            raise Exo2DError("EnvConfig.switch_rule 'clock' needs gait=GaitConfig(clock_hz=...) > 0")
         if self.min_speed_mps is not None and not (isinstance(self.min_speed_mps, (int, float)) and self.min_speed_mps > 0):
-            raise ValueError(f"EnvConfig.min_speed_mps must be None or a number > 0, got {self.min_speed_mps!r}")
+            raise Exo2DError(f"EnvConfig.min_speed_mps must be None or a number > 0, got {self.min_speed_mps!r}")
         if self.min_swing_s > self.max_swing_s:
-            raise ValueError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed max_swing_s ({self.max_swing_s})")
+            raise Exo2DError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed max_swing_s ({self.max_swing_s})")
         for name in ("stance_stiffness", "stance_damping"):
             value = getattr(self, name)
             if not (isinstance(value, (tuple, list)) and len(value) == 3
                     and all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in value)):
-                raise ValueError(f"EnvConfig.{name} must be three finite numbers >= 0 (hip, knee, ankle), got {value!r}")
+                raise Exo2DError(f"EnvConfig.{name} must be three finite numbers >= 0 (hip, knee, ankle), got {value!r}")
 
     @property
     def substeps(self) -> int:
@@ -296,15 +297,15 @@ class Exo2DEnv(gym.Env):
     def __init__(self, render_mode: Optional[str] = None, config: Optional[EnvConfig] = None, **overrides: Any) -> None:
         config = config if config is not None else EnvConfig()
         if not isinstance(config, EnvConfig):
-            raise ValueError(f"config must be an EnvConfig, got {config!r}")
+            raise Exo2DError(f"config must be an EnvConfig, got {config!r}")
         if overrides:
             known = {f.name for f in dataclasses.fields(EnvConfig)}
             unknown = sorted(set(overrides) - known)
             if unknown:
-                raise ValueError(f"unknown Exo2DEnv option(s) {', '.join(unknown)}; valid options: {', '.join(sorted(known))}")
+                raise Exo2DError(f"unknown Exo2DEnv option(s) {', '.join(unknown)}; valid options: {', '.join(sorted(known))}")
             config = dataclasses.replace(config, **overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+            raise Exo2DError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.config = config
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
@@ -357,7 +358,7 @@ class Exo2DEnv(gym.Env):
             self._activity = self._label = first
             terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
         elif options and options.get("activity") is not None:
-            raise ValueError("reset(options={'activity': ...}) needs an env made with activity=ActivityConfig(activity=...)")
+            raise Exo2DError("reset(options={'activity': ...}) needs an env made with activity=ActivityConfig(activity=...)")
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -9.81)
         self.course: Course = terrain.course(self.np_random)
@@ -585,12 +586,12 @@ class Exo2DEnv(gym.Env):
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"action must be 6 numbers {list(ACTION_NAMES)}, got {action!r}") from exc
+            raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, got {action!r}") from exc
         if a.shape != (6,):
-            raise ValueError(f"action must have shape (6,) for {list(ACTION_NAMES)}, got shape {a.shape}")
+            raise Exo2DError(f"action must have shape (6,) for {list(ACTION_NAMES)}, got shape {a.shape}")
         if not np.all(np.isfinite(a)):
             bad = [f"{ACTION_NAMES[i]}={a[i]}" for i in np.flatnonzero(~np.isfinite(a))]
-            raise ValueError(f"action must be finite, got {', '.join(bad)}")
+            raise Exo2DError(f"action must be finite, got {', '.join(bad)}")
         return np.clip(a, -1.0, 1.0).tolist()
 
     def _sole_heights(self) -> np.ndarray:
@@ -757,7 +758,7 @@ class Exo2DEnv(gym.Env):
         if self.biped is None:
             raise RuntimeError("call reset() before set_activity()")
         if not self.config.activity.enabled:
-            raise ValueError("set_activity() needs an env made with activity=ActivityConfig(activity=...)")
+            raise Exo2DError("set_activity() needs an env made with activity=ActivityConfig(activity=...)")
         activity = activity_of_label(activity)
         if TERRAIN_OF[activity] != self.course.kind:
             front = max(leg[2][0] for leg in self._state.joints) + self.config.activity.terrain_lead_m
@@ -768,7 +769,7 @@ class Exo2DEnv(gym.Env):
     def set_label(self, label: str) -> None:
         """Set the activity the observation's one-hot shows (a HAR prediction), leaving the true one."""
         if not self.config.activity.enabled:
-            raise ValueError("set_label() needs an env made with activity=ActivityConfig(activity=...)")
+            raise Exo2DError("set_label() needs an env made with activity=ActivityConfig(activity=...)")
         self._label = activity_of_label(label)
         if self.biped is not None and self.config.activity.one_hot:
             self._last_obs = self._observation()

@@ -15,4 +15,4 @@ def check_numbers(config: object, names: tuple, minimum: float = 0.0, strict: bo
         ok = ok and (value > minimum if strict else value >= minimum)
         if not ok:
             bound = f"> {minimum:g}" if strict else f">= {minimum:g}"
-            raise ValueError(f"{type(config).__name__}.{name} must be a finite number {bound}, got {value!r}")
+            raise Exo2DError(f"{type(config).__name__}.{name} must be a finite number {bound}, got {value!r}")

@@ -31,6 +31,7 @@ from typing import Dict, List, Sequence, Tuple, Union
 
 import numpy as np
 
+from .errors import Exo2DError
 from .har import ACTIVITIES, CHANNELS
 
 GRAVITY = 9.81
@@ -193,7 +194,7 @@ def synthesize(activity: str, subject: Subject, seconds: float = 30.0, rate_hz: 
                seed: int = 0) -> np.ndarray:
     """One recording of ``activity`` by ``subject``: an (n, 6) array of acc_x..gyro_z."""
     if activity not in ACTIVITIES:
-        raise ValueError(f"unknown activity {activity!r}: expected one of {', '.join(ACTIVITIES)}")
+        raise Exo2DError(f"unknown activity {activity!r}: expected one of {', '.join(ACTIVITIES)}")
     rng = np.random.default_rng(seed)
     n = int(round(seconds * rate_hz))
     t = np.arange(n) / rate_hz
@@ -218,9 +219,9 @@ def make_dataset(out_dir: Union[str, os.PathLike], subjects: int = 6, seed: int 
     Columns: ``time, subject, activity`` and the six IMU channels. Returns the paths written.
     """
     if not (isinstance(subjects, int) and subjects >= 1):
-        raise ValueError(f"subjects must be a whole number >= 1, got {subjects!r}")
+        raise Exo2DError(f"subjects must be a whole number >= 1, got {subjects!r}")
     if not (seconds > 0 and rate_hz > 0):
-        raise ValueError(f"seconds and rate_hz must be > 0, got {seconds!r} and {rate_hz!r}")
+        raise Exo2DError(f"seconds and rate_hz must be > 0, got {seconds!r} and {rate_hz!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -261,12 +262,12 @@ def schedule_recording(schedule: Sequence[Tuple[str, float]] = DEFAULT_SCHEDULE,
     from .har import Recording
 
     if not schedule:
-        raise ValueError("the schedule must list at least one (activity, seconds) pair")
+        raise Exo2DError("the schedule must list at least one (activity, seconds) pair")
     for activity, seconds in schedule:
         if activity not in ACTIVITIES:
-            raise ValueError(f"unknown activity {activity!r} in the schedule: expected one of {', '.join(ACTIVITIES)}")
+            raise Exo2DError(f"unknown activity {activity!r} in the schedule: expected one of {', '.join(ACTIVITIES)}")
         if not seconds > 0:
-            raise ValueError(f"each schedule entry needs seconds > 0, got {seconds!r} for {activity}")
+            raise Exo2DError(f"each schedule entry needs seconds > 0, got {seconds!r} for {activity}")
     rng = np.random.default_rng(seed)
     person = make_subject(subject, rng)
     signals, activities = [], []

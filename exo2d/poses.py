@@ -12,6 +12,7 @@ import numpy as np
 import pymunk
 
 from .body import ACTION_NAMES, LEGS, Biped, BodyConfig, Pose
+from .errors import Exo2DError
 from .reward import RewardConfig, RewardTerms, reward_terms
 from .terrain import Terrain
 
@@ -20,7 +21,7 @@ def posed_biped(joint_angles: Sequence[float], body: BodyConfig = BodyConfig()) 
     """A biped at ``joint_angles`` (rad, action order), its lowest sole point on level ground, at rest."""
     angles = np.asarray(joint_angles, dtype=float)
     if angles.shape != (6,) or not np.isfinite(angles).all():
-        raise ValueError(f"joint_angles must be 6 finite numbers {list(ACTION_NAMES)}, got {joint_angles!r}")
+        raise Exo2DError(f"joint_angles must be 6 finite numbers {list(ACTION_NAMES)}, got {joint_angles!r}")
     terrain = Terrain()
     space = pymunk.Space()
     course = terrain.course()
@@ -32,7 +33,7 @@ def pose_terms(joint_angles: Sequence[float], moving_leg: str = "right", body: B
                reward: RewardConfig = RewardConfig()) -> Tuple[RewardTerms, Pose]:
     """The case report's six terms for a still posture (R_forward is 0: nothing moved), and the pose to draw."""
     if moving_leg not in LEGS:
-        raise ValueError(f"moving_leg must be 'left' or 'right', got {moving_leg!r}")
+        raise Exo2DError(f"moving_leg must be 'left' or 'right', got {moving_leg!r}")
     biped, _ = posed_biped(joint_angles, body)
     state = biped.state()
     points = np.asarray(state.joints) - (0.0, body.standing_hip_height)  # the reward frame: y = 0 at the standing hip height

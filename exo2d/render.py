@@ -24,6 +24,7 @@ from matplotlib.patches import Polygon
 from PIL import Image, ImageDraw, ImageFont
 
 from .body import Pose
+from .errors import Exo2DError
 from .reward import RewardTerms
 from .terrain import Course, Terrain
 
@@ -55,9 +56,9 @@ class BipedRenderer:
 
     def __init__(self, width: int = 400, height: int = 300, view_width: float = 2.4, human: bool = False, fps: float = 30.0) -> None:
         if width < 64 or height < 64:
-            raise ValueError(f"frame size must be at least 64 x 64 pixels, got {width} x {height}")
+            raise Exo2DError(f"frame size must be at least 64 x 64 pixels, got {width} x {height}")
         if not view_width > 0:
-            raise ValueError(f"view_width must be > 0 m, got {view_width!r}")
+            raise Exo2DError(f"view_width must be > 0 m, got {view_width!r}")
         self.width, self.height, self.view_width = int(width), int(height), float(view_width)
         self.view_height = self.view_width * self.height / self.width
         self.fps = fps
@@ -164,14 +165,14 @@ def save_gif(frames: Frames, path: Union[str, os.PathLike], fps: float = 30.0) -
     """
     frames = list(frames)
     if not frames:
-        raise ValueError("save_gif needs at least one frame")
+        raise Exo2DError("save_gif needs at least one frame")
     if not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a number > 0, got {fps!r}")
+        raise Exo2DError(f"fps must be a number > 0, got {fps!r}")
     first = np.asarray(frames[0])
     for i, frame in enumerate(frames):
         frame = np.asarray(frame)
         if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3 or frame.shape != first.shape:
-            raise ValueError(
+            raise Exo2DError(
                 f"frame {i} must be a {first.shape} uint8 RGB array like frame 0, got {frame.shape} {frame.dtype}"
             )
     sample_idx = np.linspace(0, len(frames) - 1, num=min(len(frames), 8)).round().astype(int)

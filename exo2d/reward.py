@@ -31,6 +31,8 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Dict, Sequence, Tuple
 
+from .errors import Exo2DError
+
 Point = Tuple[float, float]
 
 #: Foot target height f* (m): the standing ankle height in the reward frame,
@@ -83,12 +85,12 @@ class RewardConfig:
         for name, value in asdict(self).items():
             if name in ("foot_term_uses_hip", "forward_signed", "forward_per_second"):
                 if not isinstance(value, bool):
-                    raise ValueError(f"RewardConfig.{name} must be True or False, got {value!r}")
+                    raise Exo2DError(f"RewardConfig.{name} must be True or False, got {value!r}")
             elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"RewardConfig.{name} must be a finite number, got {value!r}")
+                raise Exo2DError(f"RewardConfig.{name} must be a finite number, got {value!r}")
         for name in ("foot_tolerance", "inclination_limit_deg"):
             if getattr(self, name) <= 0:
-                raise ValueError(f"RewardConfig.{name} must be > 0, got {getattr(self, name)!r}")
+                raise Exo2DError(f"RewardConfig.{name} must be > 0, got {getattr(self, name)!r}")
 
     def for_legs(self, thigh_length: float, shank_length: float) -> "RewardConfig":
         """These constants with the height targets of another body: k* = -thigh, f* = -(thigh + shank).
@@ -100,7 +102,7 @@ class RewardConfig:
         from dataclasses import replace
 
         if not (thigh_length > 0 and shank_length > 0):
-            raise ValueError(f"segment lengths must be > 0, got {thigh_length!r} and {shank_length!r}")
+            raise Exo2DError(f"segment lengths must be > 0, got {thigh_length!r} and {shank_length!r}")
         return replace(self, knee_target=-float(thigh_length), foot_target=-float(thigh_length + shank_length))
 
 

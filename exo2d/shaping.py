@@ -20,7 +20,7 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
-from .errors import check_numbers
+from .errors import Exo2DError, check_numbers
 
 
 @dataclass(frozen=True)
@@ -41,9 +41,9 @@ class GaitConfig:
     def __post_init__(self) -> None:
         check_numbers(self, ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight"))
         if not 0.3 <= self.stance_fraction <= 0.8:
-            raise ValueError(f"GaitConfig.stance_fraction must be in [0.3, 0.8], got {self.stance_fraction!r}")
+            raise Exo2DError(f"GaitConfig.stance_fraction must be in [0.3, 0.8], got {self.stance_fraction!r}")
         if self.imitation_weight > 0 and self.clock_hz <= 0:
-            raise ValueError("GaitConfig.imitation_weight needs clock_hz > 0 (the reference moves with the clock)")
+            raise Exo2DError("GaitConfig.imitation_weight needs clock_hz > 0 (the reference moves with the clock)")
 
     @property
     def enabled(self) -> bool:

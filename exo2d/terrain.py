@@ -22,6 +22,8 @@ from typing import List, Optional, Tuple
 import numpy as np
 import pymunk
 
+from .errors import Exo2DError
+
 #: Pymunk collision type of every ground shape (used to tell foot contacts).
 GROUND_COLLISION_TYPE = 1
 
@@ -58,26 +60,26 @@ class Terrain:
 
     def __post_init__(self) -> None:
         if self.kind not in TERRAIN_KINDS:
-            raise ValueError(f"Terrain.kind must be one of {', '.join(TERRAIN_KINDS)}, got {self.kind!r}")
+            raise Exo2DError(f"Terrain.kind must be one of {', '.join(TERRAIN_KINDS)}, got {self.kind!r}")
         if not (math.isfinite(self.friction) and self.friction >= 0):
-            raise ValueError(f"Terrain.friction must be a finite number >= 0, got {self.friction!r}")
+            raise Exo2DError(f"Terrain.friction must be a finite number >= 0, got {self.friction!r}")
         if not self.x_min < self.x_max:
-            raise ValueError(f"Terrain needs x_min < x_max, got {self.x_min!r} and {self.x_max!r}")
+            raise Exo2DError(f"Terrain needs x_min < x_max, got {self.x_min!r} and {self.x_max!r}")
         for name in ("feature_start_m", "step_rise_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"Terrain.{name} must be a finite number >= 0, got {value!r}")
+                raise Exo2DError(f"Terrain.{name} must be a finite number >= 0, got {value!r}")
         for name in ("feature_length_m", "step_run_m"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"Terrain.{name} must be a finite number > 0, got {value!r}")
+                raise Exo2DError(f"Terrain.{name} must be a finite number > 0, got {value!r}")
         if self.step_rise_range_m is not None:
             r = self.step_rise_range_m
             if not (isinstance(r, (tuple, list)) and len(r) == 2 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in r)
                     and 0.0 <= r[0] <= r[1]):
-                raise ValueError(f"Terrain.step_rise_range_m must be None or (low, high) with 0 <= low <= high, got {r!r}")
+                raise Exo2DError(f"Terrain.step_rise_range_m must be None or (low, high) with 0 <= low <= high, got {r!r}")
         if not (isinstance(self.slope_deg, (int, float)) and -45.0 < self.slope_deg < 45.0):
-            raise ValueError(f"Terrain.slope_deg must be between -45 and 45 degrees, got {self.slope_deg!r}")
+            raise Exo2DError(f"Terrain.slope_deg must be between -45 and 45 degrees, got {self.slope_deg!r}")
 
     def course(self, rng: Optional[np.random.Generator] = None) -> "Course":
         """A new ``Course`` of this terrain (one per episode); ``rng`` draws the stair height of a curriculum."""
@@ -210,9 +212,9 @@ class Course:
     def switch(self, kind: str, x: float) -> None:
         """Lay ground of ``kind`` from ``x`` on (its first stair, or the slope, right there)."""
         if kind not in TERRAIN_KINDS:
-            raise ValueError(f"terrain kind must be one of {', '.join(TERRAIN_KINDS)}, got {kind!r}")
+            raise Exo2DError(f"terrain kind must be one of {', '.join(TERRAIN_KINDS)}, got {kind!r}")
         if not self.sections[-1].x0 < x < self.terrain.x_max:
-            raise ValueError(f"a new section must start after the last one ({self.sections[-1].x0} m), got x = {x}")
+            raise Exo2DError(f"a new section must start after the last one ({self.sections[-1].x0} m), got x = {x}")
         section = Section(float(x), self.height_at(x), kind)
         self.sections.append(section)
         if self._space is not None:

@@ -67,3 +67,18 @@ def test_unwritable_output_is_a_one_line_error(tmp_path):
     result = run("render", "zero", "--seconds", "0.2", "--out", str(blocker / "x.gif"))
     assert result.returncode == 2
     assert result.stderr.startswith("exo2d: error:") and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_programming_error_keeps_its_traceback(monkeypatch, tmp_path):
+    """The CLI turns only our own error type (and OSError) into one line: a bug, here a ValueError raised in a
+    student's reward edit, must not be hidden behind "exo2d: error:" and exit 2."""
+    import pytest
+
+    from exo2d import env as env_module
+
+    def broken_reward(self, scored, hip_prev_x):
+        raise ValueError("math domain error")
+
+    monkeypatch.setattr(env_module.Exo2DEnv, "_get_rew", broken_reward)
+    with pytest.raises(ValueError, match="math domain error"):
+        main(["render", "zero", "--seconds", "0.2", "--out", str(tmp_path / "x.gif")])
