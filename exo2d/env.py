@@ -181,34 +181,47 @@ class EnvConfig:
         return int(math.ceil(self.max_episode_seconds * self.control_hz - 1e-9))
 
 
-CLOCK_INDEX = 34
-"""Index of ``clock_sin`` in the observation (``clock_cos`` follows)."""
+def observation_table(config: Optional[EnvConfig] = None) -> List[Tuple[str, float, float]]:
+    """Every observation entry, in order, as (name, low, high): the one place the layout is declared.
 
-
-def _mirror_order(size: int) -> List[int]:
-    """For each observation entry, the entry it comes from in the mirrored observation (left and right swapped)."""
-    order = list(range(size))
-    for left, right, count in ((0, 6, 6), (17, 20, 3), (23, 26, 3), (29, 30, 1), (31, 32, 1)):
-        for k in range(count):
-            order[left + k], order[right + k] = right + k, left + k
-    return order
+    ``Exo2DEnv._observation`` computes the values in this order; values beyond
+    the bounds are clipped (a body past them has blown up). A gait clock adds
+    two entries, an activity one-hot one per activity.
+    """
+    c = config if config is not None else EnvConfig()
+    reach = 2.0 * c.body.standing_hip_height + c.body.hip_spacing
+    speed, spin = c.max_body_speed, c.max_angular_speed
+    rows: List[Tuple[str, float, float]] = []
+    for leg in ("l", "r"):
+        for joint in ("hip", "knee", "foot"):
+            rows += [(f"{leg}_{joint}_x", -reach, reach), (f"{leg}_{joint}_y", -reach, reach)]
+    rows += [("pelvis_height", -reach, 5.0), ("pelvis_angle", -math.pi, math.pi), ("pelvis_vx", -speed, speed),
+             ("pelvis_vy", -speed, speed), ("pelvis_angular_velocity", -spin, spin)]
+    rows += [(f"{name}_angle", -2 * math.pi, 2 * math.pi) for name in ACTION_NAMES]
+    rows += [(f"{name}_velocity", -2 * spin, 2 * spin) for name in ACTION_NAMES]
+    rows += [(name, 0.0, 1.0) for name in ("l_foot_contact", "r_foot_contact", "next_drives_left", "next_drives_right",
+                                            "time_remaining")]
+    if c.gait.enabled:
+        rows += [("clock_sin", -1.0, 1.0), ("clock_cos", -1.0, 1.0)]
+    if c.activity.one_hot:
+        rows += [(f"activity_{name}", 0.0, 1.0) for name in ACTIVITIES]
+    return rows
 
 
 def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
     """Names of the observation's entries, in order (see ``Exo2DEnv``); a gait clock adds two."""
-    names: List[str] = []
-    for leg in ("l", "r"):
-        for joint in ("hip", "knee", "foot"):
-            names += [f"{leg}_{joint}_x", f"{leg}_{joint}_y"]
-    names += ["pelvis_height", "pelvis_angle", "pelvis_vx", "pelvis_vy", "pelvis_angular_velocity"]
-    names += [f"{name}_angle" for name in ACTION_NAMES]
-    names += [f"{name}_velocity" for name in ACTION_NAMES]
-    names += ["l_foot_contact", "r_foot_contact", "next_drives_left", "next_drives_right", "time_remaining"]
-    if config is not None and config.gait.enabled:
-        names += ["clock_sin", "clock_cos"]
-    if config is not None and config.activity.one_hot:
-        names += [f"activity_{name}" for name in ACTIVITIES]
-    return tuple(names)
+    return tuple(name for name, _, _ in observation_table(config))
+
+
+def mirrored_name(name: str) -> str:
+    """The entry that holds ``name``'s value in the mirrored observation (left and right swapped)."""
+    for side, other in (("l_", "r_"), ("r_", "l_")):
+        if name.startswith(side):
+            return other + name[len(side):]
+    for side, other in (("_left", "_right"), ("_right", "_left")):
+        if name.endswith(side):
+            return name[:-len(side)] + other
+    return name
 
 
 class Exo2DEnv(gym.Env):
@@ -311,7 +324,10 @@ class Exo2DEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
         self.observation_names = observation_names(config)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
-        self.observation_space = self._observation_bounds()
+        table = observation_table(config)
+        self._obs_low = np.array([low for _, low, _ in table], dtype=np.float32)
+        self._obs_high = np.array([high for _, _, high in table], dtype=np.float32)
+        self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float32)
         self._dt = 1.0 / config.physics_hz
         self._control_dt = 1.0 / config.control_hz
         self._substeps = config.substeps
@@ -327,7 +343,10 @@ class Exo2DEnv(gym.Env):
         held = np.array([0.0 if joint in config.stance_actuated else 1.0 for joint in JOINTS])
         self._stance_stiffness = tuple((np.array(config.stance_stiffness) * held).tolist())
         self._stance_damping = tuple((np.array(config.stance_damping) * held).tolist())
-        self._mirror_order = _mirror_order(len(self.observation_names)) if config.mirror_phase else None
+        # Phase mirroring: where each entry's value comes from, and which entries (the clock) change sign.
+        names = self.observation_names
+        self._mirror_order = [names.index(mirrored_name(name)) for name in names]
+        self._mirror_negated = [names.index("clock_sin"), names.index("clock_cos")] if config.gait.enabled else []
         self._mirrored = False
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
@@ -667,31 +686,11 @@ class Exo2DEnv(gym.Env):
         self._mirrored = c.mirror_phase and (self._time * c.gait.clock_hz) % 1.0 >= 0.5
         if self._mirrored:  # left and right swapped; the clock half a stride on (sin and cos negated)
             values = [values[i] for i in self._mirror_order]
-            values[CLOCK_INDEX] = -values[CLOCK_INDEX]
-            values[CLOCK_INDEX + 1] = -values[CLOCK_INDEX + 1]
+            for i in self._mirror_negated:
+                values[i] = -values[i]
         obs = np.array(values, dtype=np.float32)
         np.maximum(obs, self._obs_low, out=obs)  # clip to the bounds (np.clip is slower on small arrays)
         return np.minimum(obs, self._obs_high, out=obs)
-
-    def _observation_bounds(self) -> spaces.Box:
-        """Finite bounds of every observation entry (values beyond them are clipped)."""
-        c = self.config
-        reach = 2.0 * c.body.standing_hip_height + c.body.hip_spacing
-        high = np.concatenate([
-            np.full(12, reach),
-            [5.0, math.pi, c.max_body_speed, c.max_body_speed, c.max_angular_speed],
-            np.full(6, 2 * math.pi),
-            np.full(6, 2 * c.max_angular_speed),
-            np.ones(5 + (2 if c.gait.enabled else 0) + (len(ACTIVITIES) if c.activity.one_hot else 0)),
-        ]).astype(np.float32)
-        low = -high
-        low[12] = -reach
-        low[29:34] = 0.0
-        low[34:] = -1.0
-        if c.activity.one_hot:
-            low[-len(ACTIVITIES):] = 0.0
-        self._obs_low, self._obs_high = low, high
-        return spaces.Box(low, high, dtype=np.float32)
 
     def _zero_terms(self) -> Dict[str, float]:
         """The reward's terms at 0, named by ``_get_rew`` itself (evaluated on the state at reset and discarded)."""
@@ -811,4 +810,4 @@ class Exo2DEnv(gym.Env):
         }
 
 
-__all__ = ["Exo2DEnv", "EnvConfig", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names"]
+__all__ = ["Exo2DEnv", "EnvConfig", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names", "observation_table"]
