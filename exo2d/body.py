@@ -134,18 +134,21 @@ class BodyConfig:
                 raise Exo2DError(f"BodyConfig.{name} must be a finite number > 0, got {value!r}")
 
     @classmethod
-    def for_person(cls, height_m: float, mass_kg: float, **overrides: float) -> "BodyConfig":
-        """The defaults scaled to a person of ``height_m`` and ``mass_kg`` (the defaults are 1.63 m, 65 kg).
+    def for_person(cls, height_m: float, mass_kg: float, base: Optional["BodyConfig"] = None,
+                   **overrides: float) -> "BodyConfig":
+        """The defaults (or ``base``, a body of the default 1.63 m, 65 kg person) scaled to ``height_m``, ``mass_kg``.
 
         Lengths scale with height (the default 0.4 m thigh is Winter's 0.245 of
         1.63 m), segment masses with body mass; the actuators' torque and speed
-        limits stay: they are the exoskeleton's motors. ``overrides`` set any
-        field afterwards.
+        limits stay: they are the exoskeleton's motors, and so does the rest of
+        ``base`` (its hips on one axis or apart, say: pass a policy's own body,
+        ``policy.env_config.body``, to scale the body it was trained in).
+        ``overrides`` set any field afterwards.
         """
         for name, value in (("height_m", height_m), ("mass_kg", mass_kg)):
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise Exo2DError(f"{name} must be a number > 0, got {value!r}")
-        base = cls()
+        base = base if base is not None else cls()
         k_length, k_mass = height_m / DEFAULT_HEIGHT_M, mass_kg / DEFAULT_MASS_KG
         lengths = ("thigh_length", "shank_length", "hip_spacing", "pelvis_width", "pelvis_height", "ankle_height",
                    "heel_length", "toe_length", "limb_radius")

@@ -58,7 +58,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if args.height is not None or args.mass is not None:
         from .body import DEFAULT_HEIGHT_M, DEFAULT_MASS_KG, BodyConfig
 
-        body = BodyConfig.for_person(args.height or DEFAULT_HEIGHT_M, args.mass or DEFAULT_MASS_KG)
+        body = BodyConfig.for_person(args.height or DEFAULT_HEIGHT_M, args.mass or DEFAULT_MASS_KG,
+                                     base=preset.env_config().body)
         what += f" a {body.thigh_length + body.shank_length:.2f} m leg, {body.total_mass:.1f} kg body:"
     print(f"{what} preset {preset.name!r} for {steps:,} steps into {out} (Ctrl-C saves and stops)")
     result = train(preset, out, steps=steps, seed=args.seed, n_envs=args.n_envs, resume=args.resume,

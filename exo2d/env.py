@@ -34,38 +34,35 @@ REWARD_MODELS = ("case_report", "har", "both")
 class EnvConfig:
     """Everything that defines an episode; the defaults are the case report's setting."""
 
+    # -- the body and the ground -------------------------------------------------------------------
     body: BodyConfig = field(default_factory=BodyConfig)
     """Body parameters (segment lengths, masses, torque limits, joint ranges)."""
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    """Reward constants; the defaults are the case report's."""
     terrain: Terrain = field(default_factory=Terrain)
     """The ground (with an activity, its kind follows the activity)."""
-    activity: ActivityConfig = field(default_factory=ActivityConfig)
-    """Activities (HAR paper): none by default; the activity picks the terrain, the reward emphasis and a one-hot."""
+
+    # -- the reward --------------------------------------------------------------------------------
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    """Reward constants; the defaults are the case report's."""
     reward_model: str = "case_report"
     """"case_report" (eq. 3), "har" (the HAR paper's eq. 10) or "both" (their sum)."""
     har_reward: HARRewardConfig = field(default_factory=HARRewardConfig)
     """Weights of the HAR paper's eq. (10)."""
-    measure_effort: bool = False
-    """Measure joint work, the ZMP and its stability margin every step (into ``info``; on whenever eq. 10 is used)."""
-    gait: GaitConfig = field(default_factory=GaitConfig)
-    """A gait clock and an imitation term (not in the case report; off by default)."""
-    mirror_phase: bool = False
-    """Phase-based mirroring (needs the gait clock): in the second half of each stride the observation is the
-    mirrored one (left and right swapped, the clock half a stride on) and the action's halves are swapped, so
-    one policy acts for "the leg that started the stride" and both legs get the same control."""
+    reward_leg: str = "moving"
+    """The leg the case report's terms are evaluated on: "moving" (the paper) or "stance"."""
+
+    # -- control: what an action is, and how often -------------------------------------------------
     control_hz: float = 30.0
     """Actions per second (a 0.3 s step, as in the authors' code, learned nothing better and ran 7-30x slower)."""
     physics_hz: float = 240.0
     """Physics substeps per second; a whole multiple of ``control_hz``."""
-    max_episode_seconds: float = 20.0
-    """Simulated time after which the episode is truncated (s)."""
     action_mode: str = "torque"
     """"torque": actions are joint torques (the case report); "position": joint-angle targets in each joint's range."""
     servo_gain: float = 10.0
     """"position" mode: joint speed commanded per radian of angle error (1/s), up to the actuator's speed limit."""
     residual_range_rad: float = 0.5
     """"residual" mode: the target is the reference pose plus action times this (rad)."""
+
+    # -- leg alternation (case report 2.2) ---------------------------------------------------------
     alternate_legs: bool = True
     """Apply only the moving leg's torques (case report 2.2); False applies all six."""
     switch_rule: str = "step"
@@ -78,26 +75,46 @@ class EnvConfig:
     """"touchdown" rule: a switch is forced after this long (s)."""
     touchdown_ahead_m: float = 0.05
     """"touchdown" rule: the swing ankle must land this far ahead of the stance ankle (m)."""
+    first_moving_leg: str = "left"
+    """The leg driven by the first action of an episode."""
     stance_stiffness: Tuple[float, float, float] = (600.0, 600.0, 150.0)
     """Springs (hip, knee, ankle; N m/rad) holding the stance leg at its angles from the moment it became the stance leg."""
     stance_damping: Tuple[float, float, float] = (30.0, 30.0, 5.0)
     """Damping of those springs (hip, knee, ankle; N m s/rad)."""
+    stance_actuated: Tuple[str, ...] = ()
+    """Stance-leg joints ("hip", "knee", "ankle") driven by the action instead of held by springs."""
+
+    # -- the start and the end of an episode -------------------------------------------------------
+    max_episode_seconds: float = 20.0
+    """Simulated time after which the episode is truncated (s)."""
+    reset_noise_rad: float = 0.05
+    """Initial joint angles are drawn uniformly within this of standing straight (rad)."""
     fall_height: float = -0.35
     """A fall: the pelvis below this height (m, reward frame: 0 = standing hip height)."""
     fall_tilt_deg: float = 45.0
     """A fall: the pelvis tilted more than this (degrees)."""
-    reset_noise_rad: float = 0.05
-    """Initial joint angles are drawn uniformly within this of standing straight (rad)."""
     max_body_speed: float = 50.0
     """The pelvis faster than this (m/s) counts as a physics blow-up and ends the episode."""
     max_angular_speed: float = 500.0
     """A segment spinning faster than this (rad/s) counts as a physics blow-up."""
-    first_moving_leg: str = "left"
-    """The leg driven by the first action of an episode."""
-    reward_leg: str = "moving"
-    """The leg the case report's terms are evaluated on: "moving" (the paper) or "stance"."""
-    stance_actuated: Tuple[str, ...] = ()
-    """Stance-leg joints ("hip", "knee", "ankle") driven by the action instead of held by springs."""
+
+    # -- the gait clock and symmetry ---------------------------------------------------------------
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    """A gait clock and an imitation term (not in the case report; off by default)."""
+    mirror_phase: bool = False
+    """Phase-based mirroring (needs the gait clock): in the second half of each stride the observation is the
+    mirrored one (left and right swapped, the clock half a stride on) and the action's halves are swapped, so
+    one policy acts for "the leg that started the stride" and both legs get the same control."""
+
+    # -- activities (the HAR paper) ----------------------------------------------------------------
+    activity: ActivityConfig = field(default_factory=ActivityConfig)
+    """Activities (HAR paper): none by default; the activity picks the terrain, the reward emphasis and a one-hot."""
+
+    # -- measures ----------------------------------------------------------------------------------
+    measure_effort: bool = False
+    """Measure joint work, the ZMP and its stability margin every step (into ``info``; on whenever eq. 10 is used)."""
+
+    # -- experiments: training devices beyond the case report (off by default) ---------------------
     flight_limit_s: Optional[float] = None
     """End the episode when both feet are off the ground this long (s); None: never (a walk keeps a foot down)."""
     min_speed_mps: Optional[float] = None
