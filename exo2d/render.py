@@ -181,20 +181,67 @@ def save_gif(frames: Frames, path: Union[str, os.PathLike], fps: float = 30.0) -
     images: List[Image.Image] = [
         Image.fromarray(np.asarray(frame)).quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames
     ]
+    duration = int(round(1000.0 / fps))
+    return _write_atomically(path, lambda tmp: images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                                                              duration=duration, loop=0, optimize=False))
+
+
+def _write_atomically(path: Union[str, os.PathLike], write) -> Path:
+    """Call ``write(tmp)`` to write a temporary file beside ``path``, then move it into place (readable by all)."""
     path = Path(path)
     if path.parent and not path.parent.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        duration = int(round(1000.0 / fps))
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=duration, loop=0, optimize=False)
+        write(tmp)
         umask = os.umask(0)
         os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a GIF is for sharing
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a picture is for sharing
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
     return path
+
+
+def gait_diagram(infos: Sequence[Mapping], path: Union[str, os.PathLike], title: str = "",
+                 seconds: Optional[float] = None) -> Path:
+    """Draw a gait lab's picture of an episode from its per-step ``info`` dicts and save it as a PNG.
+
+    Top: when each foot is on the ground (the footfall pattern: in a walk the
+    bars overlap a little, double support; in a run they leave gaps, flight).
+    Bottom: each ankle's x relative to the pelvis, so a step-through gait shows
+    two curves that cross every step, a step-to gait one leg that never passes
+    the other. The left leg is dark, the right light, as in the frames.
+    """
+    if not infos:
+        raise Exo2DError("gait_diagram needs the infos of at least one step")
+    times = np.array([float(info["time"]) for info in infos])
+    keep = times <= seconds if seconds is not None else np.ones(len(times), dtype=bool)
+    times = times[keep]
+    contacts = np.array([info["foot_contacts"] for info in infos])[keep] > 0
+    ankles = np.array([info["ankles"] for info in infos])[keep][:, :, 0]
+    pelvis = np.array([float(info["distance"]) for info in infos])[keep]
+    ankles = ankles - ankles[0].mean() - pelvis[:, None]  # relative to the pelvis, ~0 at the start
+    dt = float(times[1] - times[0]) if len(times) > 1 else 1.0 / 30.0
+    figure = Figure(figsize=(7.0, 3.6), dpi=100)
+    FigureCanvasAgg(figure)
+    top, bottom = figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [1, 2]})
+    for leg, (name, colour) in enumerate(zip(("left", "right"), LEG_COLORS)):
+        down = contacts[:, leg]
+        starts = np.flatnonzero(down & ~np.r_[False, down[:-1]])
+        ends = np.flatnonzero(down & ~np.r_[down[1:], False])
+        top.broken_barh([(times[s] - dt, times[e] - times[s] + dt) for s, e in zip(starts, ends)], (1 - leg - 0.4, 0.8),
+                        facecolors=colour)
+        bottom.plot(times, ankles[:, leg], color=colour, label=f"{name} ankle")
+    top.set_yticks([1, 0], ["left", "right"])
+    top.set_ylim(-0.6, 1.6)
+    top.set_title(title or "footfall pattern (foot on the ground) and ankles", fontsize=10)
+    bottom.axhline(0.0, color="0.8", linewidth=0.8)
+    bottom.set_ylabel("ankle x - pelvis x (m)")
+    bottom.set_xlabel("time (s)")
+    bottom.legend(loc="upper right", fontsize=8)
+    figure.tight_layout()
+    return _write_atomically(path, lambda tmp: figure.savefig(tmp, format="png"))

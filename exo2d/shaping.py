@@ -35,11 +35,13 @@ class GaitConfig:
     """k of R_imitation (1/rad^2): how fast the term falls as the pose leaves the reference."""
     stance_fraction: float = 0.6
     """Fraction of a stride a foot spends on the ground in the reference."""
+    swing_knee_deg: float = 60.0
+    """Knee flexion of the reference in mid-swing (degrees, on top of its 3 degree base)."""
     slip_weight: float = 0.0
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
 
     def __post_init__(self) -> None:
-        check_numbers(self, ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight"))
+        check_numbers(self, ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight", "swing_knee_deg"))
         if not 0.3 <= self.stance_fraction <= 0.8:
             raise Exo2DError(f"GaitConfig.stance_fraction must be in [0.3, 0.8], got {self.stance_fraction!r}")
         if self.imitation_weight > 0 and self.clock_hz <= 0:
@@ -56,19 +58,20 @@ def _bump(p: float, centre: float, width: float) -> float:
     return math.exp(-0.5 * (d / width) ** 2)
 
 
-def reference_leg(p: float, stance_fraction: float = 0.6) -> Tuple[float, float, float]:
+def reference_leg(p: float, stance_fraction: float = 0.6, swing_knee_deg: float = 60.0) -> Tuple[float, float, float]:
     """(hip, knee, ankle) joint angles (rad) of one leg at stride phase ``p`` (0 = heel strike)."""
     p = p % 1.0
     hip = math.radians(7.5 + 17.5 * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p))))
     swing_mid = stance_fraction + (1 - stance_fraction) * 0.35
-    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + 60.0 * _bump(p, swing_mid, 0.09) + 3.0)
+    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + swing_knee_deg * _bump(p, swing_mid, 0.09) + 3.0)
     ankle = math.radians(-15.0 * _bump(p, stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12))
     return hip, knee, ankle
 
 
-def reference_pose(phase: float, stance_fraction: float = 0.6) -> Tuple[float, ...]:
+def reference_pose(phase: float, stance_fraction: float = 0.6, swing_knee_deg: float = 60.0) -> Tuple[float, ...]:
     """The six reference joint angles (action order) at the left leg's stride phase; the right is half a stride on."""
-    return reference_leg(phase, stance_fraction) + reference_leg(phase + 0.5, stance_fraction)
+    return (reference_leg(phase, stance_fraction, swing_knee_deg)
+            + reference_leg(phase + 0.5, stance_fraction, swing_knee_deg))
 
 
 def r_imitation(angles: Sequence[float], reference: Sequence[float], config: GaitConfig) -> float:

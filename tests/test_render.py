@@ -5,6 +5,7 @@ import pytest
 from PIL import Image
 
 from exo2d.env import Exo2DEnv
+from exo2d.errors import Exo2DError
 from exo2d.render import ANKLE_COLOR, HIP_COLOR, KNEE_COLOR, BipedRenderer, save_gif
 from exo2d.rollout import render_gif
 from matplotlib.colors import to_rgb
@@ -90,3 +91,20 @@ def test_render_gif_of_a_builtin_policy(tmp_path):
     assert len(episode.frames) == 31 and not episode.terminated
     with Image.open(tmp_path / "zero.gif") as gif:
         assert gif.n_frames == 31
+
+
+def test_gait_diagram_draws_both_legs_footfalls_and_ankles(tmp_path):
+    from exo2d.render import LEG_COLORS, gait_diagram
+    from exo2d.rollout import run_episode
+
+    env = Exo2DEnv()
+    episode = run_episode(env, lambda obs: np.zeros(6, dtype=np.float32), seed=0, seconds=1.0)
+    out = gait_diagram(episode.infos, tmp_path / "sub" / "gait.png", title="zero torque")
+    with Image.open(out) as image:
+        pixels = np.asarray(image.convert("RGB")).reshape(-1, 3)
+    assert image.size == (700, 360)
+    for colour in LEG_COLORS:  # both legs' bars (on their springs, both feet stay down) and curves are drawn
+        rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)])
+        assert (np.abs(pixels.astype(int) - rgb).sum(axis=1) < 10).sum() > 500
+    with pytest.raises(Exo2DError, match="at least one step"):
+        gait_diagram([], tmp_path / "empty.png")
