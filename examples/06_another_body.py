@@ -33,13 +33,13 @@ def main() -> None:
 
     walker = load_policy("walk")
     for height, mass in ((1.63, 65), (1.45, 45), (1.85, 90)):
-        body = BodyConfig.for_person(height, mass)
+        body = BodyConfig.for_person(height, mass, base=walker.env_config.body)
         episode = walk_in(walker, body)
         last = episode.infos[-1]
         end = "fell" if last["fell"] else "fell behind the 0.5 m/s line" if last["too_slow"] else "walked on"
         print(f"{height:.2f} m, {mass} kg (legs {body.thigh_length + body.shank_length:.2f} m): "
               f"{episode.distance:+.2f} m in {last['time']:.1f} s: {end}")
-    small = BodyConfig.for_person(1.45, 45)
+    small = BodyConfig.for_person(1.45, 45, base=walker.env_config.body)
     run = args.out_dir / "walk-small"
     result = train("walk", run, steps=args.steps, seed=0, body=small, init_from="walk", progress_bar=False, checkpoints=1)
     episode = walk_in(load_policy(run), small)

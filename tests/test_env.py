@@ -380,6 +380,20 @@ def test_a_body_for_another_person_scales_lengths_and_masses_not_motors():
     assert BodyConfig.for_person(1.5, 50, max_knee_torque=100.0).max_knee_torque == 100.0
     with pytest.raises(ValueError, match="height_m"):
         BodyConfig.for_person(0, 50)
+    on_one_axis = BodyConfig.for_person(1.63 / 2, 65 / 2, base=BodyConfig(hips_on_one_axis=True))
+    assert on_one_axis.hips_on_one_axis and on_one_axis.thigh_length == pytest.approx(0.2)
+
+
+@pytest.mark.slow
+def test_training_another_body_keeps_the_presets_hips(tmp_path):
+    """`exo2d train --preset walk --height ...` scales walk's own body: the hips stay on one axis."""
+    from exo2d.cli import main
+    from exo2d.policies import load_policy
+
+    status = main(["train", "--preset", "walk", "--height", "1.45", "--mass", "45", "--steps", "256", "--n-envs", "2",
+                   "--out", str(tmp_path / "small"), "--no-progress"])
+    body = load_policy(tmp_path / "small").env_config.body
+    assert status == 0 and body.hips_on_one_axis and body.thigh_length == pytest.approx(0.4 * 1.45 / 1.63)
 
 
 class _CtrlC(Exception):
