@@ -162,6 +162,18 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "(4.3 m at 200k steps against 1.3 m with the -10); at 600k steps, 3 seeds scored on the moving leg with "
            "the -10 walked as far (10.7-12.7 m) with as little slip, but lifted the swing foot less (6.7-7.5 cm "
            "against 9.2-14.7)"),
+    Change("both hip joints sit on one axis at the pelvis centre (BodyConfig.hips_on_one_axis); R_inclination's two "
+           "hip points are markers 0.2 m apart on the pelvis, so the reward is the same function of the pelvis tilt",
+           "with the hip joints 0.2 m apart, right ahead, the body is not mirror-symmetric and every walk and quick "
+           "policy limped, on every seed: a step-to gait (the right foot landing 0.77 m ahead of the left, the left "
+           "brought up only to 0.2 m behind the right: a step-length symmetry index of 200 %) at the 0.5 m/s line's "
+           "pace, stopping every stride. With the hips apart and mirroring, still a step-to limp (seed 0: 200 %, "
+           "0.62 m/s)"),
+    Change("phase-based mirroring (mirror_phase): in the second half of each stride the policy sees the mirrored "
+           "observation and its action's halves are swapped, so both legs get the same controller (Abdolhosseini "
+           "et al. 2019)",
+           "with the hips on one axis but no mirroring, seed 0 walked step-through at 1.24 m/s but with uneven step "
+           "times (0.60 s against 0.51 s: a symmetry index of 18 %, the target is 10 %)"),
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
            "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
