@@ -349,7 +349,7 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
 
 @contextlib.contextmanager
 def _ctrl_c_stops(callback: TrainingCallback):
-    """While training, the first Ctrl-C asks ``callback`` to stop at the next step; a second one interrupts at once.
+    """While training, the first Ctrl-C (or SIGTERM) asks ``callback`` to stop at the next step; a second one interrupts.
 
     A KeyboardInterrupt raised wherever the signal lands can be lost: Pymunk
     runs Python callbacks from C (the contact readout), and an exception there
@@ -364,11 +364,13 @@ def _ctrl_c_stops(callback: TrainingCallback):
             raise KeyboardInterrupt
         callback.stop_requested = True
 
-    previous = signal.signal(signal.SIGINT, ask_to_stop)
+    # SIGTERM (a `kill`, a job's time limit) is handled as Ctrl-C is: save, then exit.
+    previous = {signum: signal.signal(signum, ask_to_stop) for signum in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _last_wall(folder: Path) -> float:

@@ -10,6 +10,8 @@ from PIL import Image
 from exo2d import gait
 from exo2d.policies import BUNDLED, bundled_dir, load_policy
 
+pytestmark = pytest.mark.slow  # 5 episodes of 20 s per bundled policy
+
 
 @pytest.mark.parametrize("name", BUNDLED)
 def test_bundled_policy_is_small_and_loads(name):

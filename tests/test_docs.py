@@ -20,6 +20,7 @@ def blocks(page: Path):
 PAGES_WITH_CODE = [page for page in PAGES if blocks(page)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", PAGES_WITH_CODE, ids=[str(p.relative_to(ROOT)) for p in PAGES_WITH_CODE])
 def test_code_blocks_run(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -40,6 +41,7 @@ def test_every_image_the_docs_show_exists():
             assert (page.parent / target).is_file(), f"{page.relative_to(ROOT)} shows {target}, which is missing"
 
 
+@pytest.mark.slow
 def test_the_site_builds_strictly(tmp_path):
     """`mkdocs build --strict` (the docs extra): no broken links, no page missing from the nav."""
     import importlib.util

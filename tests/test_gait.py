@@ -91,3 +91,16 @@ def test_symmetry_index():
     assert symmetry_index(None, 0.6) == 200.0  # a leg that never steps
     assert symmetry_index(None, None) is None
     assert symmetry_index(0.5, 0.7) == pytest.approx(200 * 0.2 / 1.2)
+
+
+def test_gait_counts_only_real_steps():
+    def info(t, left, right, left_y, right_y=0.06):
+        return {"foot_contacts": np.array([left, right], float), "sole_heights": np.array([left_y - 0.06, right_y - 0.06]),
+                "foot_slip_speed": np.array([0.3 * left, 0.0]),
+                "distance": 0.01 * t, "time": t / 30, "reward_terms": {"hip": 1.0}}
+    lifted = [info(t, 0.0 if 5 <= t < 15 else 1.0, 1.0, 0.06 + (0.05 if 5 <= t < 15 else 0.0)) for t in range(30)]
+    tapping = [info(t, 0.0 if t % 2 else 1.0, 1.0, 0.065 if t % 2 else 0.06) for t in range(30)]
+    stats = gait_stats(lifted, [1.0] * 30, False)
+    assert stats.steps == 1
+    assert stats.slip_m == pytest.approx(0.3 * 20 / 30)  # 20 steps on the ground sliding at 0.3 m/s
+    assert gait_stats(tapping, [1.0] * 30, False).steps == 0  # toe taps with 5 mm clearance are not steps

@@ -280,6 +280,7 @@ def test_the_wrapper_refuses_an_env_without_activities(har_model):
 # -- the PD baseline ----------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_pd_baseline_walks_10_s_on_flat_ground():
     config = env_config_from_dict({**pd_env_options(), "activity": ActivityConfig(activity="walk", in_observation=False),
                                    "max_episode_seconds": 10.0})
@@ -308,6 +309,7 @@ def run(*args):
     return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_compare_runs_end_to_end_and_its_json_has_every_row():
     result = run("compare", "--episodes", "1", "--seconds", "1.5", "--json")
     assert result.returncode == 0, result.stderr
@@ -319,6 +321,7 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
         assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
 
 
+@pytest.mark.slow
 def test_har_walk_draws_a_gif(tmp_path):
     from PIL import Image
 

@@ -11,8 +11,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+pytestmark = pytest.mark.slow  # builds and installs a wheel
 
-@pytest.mark.slow
+
 def test_the_wheel_installs_and_runs_the_demo_with_its_bundled_data(tmp_path):
     dist = tmp_path / "dist"
     # with this environment's setuptools if it has one (no download), else pip fetches it for the build

@@ -12,12 +12,13 @@ import pytest
 from PIL import Image
 
 from exo2d.errors import Exo2DError
-from exo2d.gait import gait_stats
 from exo2d.policies import load_policy
 from exo2d.presets import PPOConfig, Preset, get_preset
 from exo2d.train import train
 
 TINY = PPOConfig(n_envs=2, n_steps=256, batch_size=256, n_epochs=2)
+
+pytestmark = pytest.mark.slow  # every test here trains PPO
 
 
 def tiny(name="case-report", **env):
@@ -127,19 +128,6 @@ def test_evaluate_json_matches_a_hand_rollout(trained):
     assert set(scores["reward_terms"]) == {"hip", "knee", "foot", "forward", "posture", "inclination"}
 
 
-def test_gait_counts_only_real_steps():
-    def info(t, left, right, left_y, right_y=0.06):
-        return {"foot_contacts": np.array([left, right], float), "sole_heights": np.array([left_y - 0.06, right_y - 0.06]),
-                "foot_slip_speed": np.array([0.3 * left, 0.0]),
-                "distance": 0.01 * t, "time": t / 30, "reward_terms": {"hip": 1.0}}
-    lifted = [info(t, 0.0 if 5 <= t < 15 else 1.0, 1.0, 0.06 + (0.05 if 5 <= t < 15 else 0.0)) for t in range(30)]
-    tapping = [info(t, 0.0 if t % 2 else 1.0, 1.0, 0.065 if t % 2 else 0.06) for t in range(30)]
-    stats = gait_stats(lifted, [1.0] * 30, False)
-    assert stats.steps == 1
-    assert stats.slip_m == pytest.approx(0.3 * 20 / 30)  # 20 steps on the ground sliding at 0.3 m/s
-    assert gait_stats(tapping, [1.0] * 30, False).steps == 0  # toe taps with 5 mm clearance are not steps
-
-
 def test_render_and_evaluate_cli_with_a_trained_folder(tmp_path, trained):
     folder, _ = trained
     out = tmp_path / "walk.gif"
@@ -153,7 +141,9 @@ def test_render_and_evaluate_cli_with_a_trained_folder(tmp_path, trained):
     assert result.returncode == 2 and result.stderr.startswith("exo2d: error:") and "Traceback" not in result.stderr
 
 
-def test_ctrl_c_saves_and_exits(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_or_a_kill_saves_and_exits(tmp_path, signum):
+    """Ctrl-C, or SIGTERM (a `kill`, a job's time limit): the model is saved and --resume can go on."""
     folder = tmp_path / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--steps", "10000000",
                                 "--n-envs", "2", "--out", str(folder), "--no-progress"],
@@ -161,7 +151,7 @@ def test_ctrl_c_saves_and_exits(tmp_path):
     deadline = time.time() + 120
     while not (folder / "progress.csv").exists() and time.time() < deadline:
         time.sleep(0.2)
-    os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C does: the trainer and its env workers all get it
+    os.killpg(process.pid, signum)  # as Ctrl-C does: the trainer and its env workers all get it
     stdout, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     assert "interrupted at" in stdout and "Traceback" not in stderr and "Exception ignored" not in stderr

@@ -35,6 +35,18 @@ def walking_gif(path: Path, seconds: float = 6.0) -> None:
     print(f"wrote {path}: {episode.distance:.2f} m in {seconds:g} s")
 
 
+def gait_figure(path: Path, seconds: float = 8.0) -> None:
+    """The bundled walk policy's footfall pattern and ankles (exo2d.render.gait_diagram)."""
+    from exo2d.policies import load_policy
+    from exo2d.render import gait_diagram
+    from exo2d.rollout import run_episode
+
+    policy = load_policy("walk")
+    episode = run_episode(policy.make_env(), policy, seed=0, seconds=seconds)
+    gait_diagram(episode.infos, path, title="the bundled walk: step-through, even steps")
+    print(f"wrote {path}")
+
+
 GALLERY = (
     ("standing straight", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
     ("right leg lifted, left on the ground", [0.0, 0.0, 0.0, 0.6, -0.9, 0.1]),
@@ -122,6 +134,7 @@ def main() -> None:
     IMAGES.mkdir(parents=True, exist_ok=True)
     standing_frame(IMAGES / "standing.png")
     walking_gif(IMAGES / "walk.gif")
+    gait_figure(IMAGES / "gait_walk.png")
     reward_gallery(IMAGES / "reward_gallery.png")
     policy_gif("case-report", IMAGES / "case_report.gif")
     pd_gif(IMAGES / "pd_baseline.gif")
