@@ -36,6 +36,16 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0 (a seed), got {text!r}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -248,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Train a PPO policy with a preset; Ctrl-C saves and stops, --resume continues.")
     train.add_argument("--preset", default="walk", help="case-report, walk, quick, har-walk or terrains (default: walk)")
     train.add_argument("--steps", type=_positive_int, help="env steps in all (default: the preset's budget)")
-    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--seed", type=_seed, default=0)
     train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's; the minibatch shrinks to the rollout if it must)")
     train.add_argument("--out", metavar="DIR", help="training folder (default: runs/PRESET)")
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")
@@ -265,14 +275,14 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("model", metavar="MODEL", help=model_help.replace(", or random / zero", ""))
     evaluate.add_argument("--episodes", type=_positive_int, default=5)
     evaluate.add_argument("--seconds", type=_positive_float, help="episode length (default: the training env's)")
-    evaluate.add_argument("--seed", type=int, default=0, help="seed of the first episode (then seed + 1, ...)")
+    evaluate.add_argument("--seed", type=_seed, default=0, help="seed of the first episode (then seed + 1, ...)")
     evaluate.add_argument("--json", action="store_true", help="print the measures as JSON")
     evaluate.set_defaults(func=_cmd_evaluate)
 
     demo = sub.add_parser("demo", help="a GIF of the bundled walker, no training")
     demo.add_argument("--out", default="demo.gif")
     demo.add_argument("--seconds", type=_positive_float, default=10.0)
-    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--seed", type=_seed, default=0)
     demo.set_defaults(func=_cmd_demo)
 
     render = sub.add_parser("render", help="roll a policy out and write a GIF",
@@ -280,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("model", metavar="MODEL", help=model_help)
     render.add_argument("--out", default="walk.gif", help="GIF to write (default: walk.gif)")
     render.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
-    render.add_argument("--seed", type=int, default=0, help="seed of the reset and of the random policy (default: 0)")
+    render.add_argument("--seed", type=_seed, default=0, help="seed of the reset and of the random policy (default: 0)")
     render.set_defaults(func=_cmd_render)
 
     har_walk = sub.add_parser("har-walk", help="walk through an IMU schedule with HAR in the loop and draw it",
@@ -298,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     har_walk.add_argument("--seconds", type=_positive_float, help="stop after this long (default: the whole schedule)")
     har_walk.add_argument("--frame-every", type=_positive_int, default=2, metavar="N",
                           help="draw every N-th step into the GIF (default: 2, i.e. 15 frames/s)")
-    har_walk.add_argument("--seed", type=int, default=0)
+    har_walk.add_argument("--seed", type=_seed, default=0)
     har_walk.set_defaults(func=_cmd_har_walk)
 
     compare = sub.add_parser("compare", help="PD baseline against RL without and with HAR labels (HAR paper Tables 3-4)",
@@ -306,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
                                          "adaptation time after an activity change, for pd, rl and har-rl. " + trust)
     compare.add_argument("--episodes", type=_positive_int, default=3, help="episodes per cell (default: 3)")
     compare.add_argument("--seconds", type=_positive_float, default=10.0, help="episode length (default: 10)")
-    compare.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default: 1000)")
+    compare.add_argument("--seed", type=_seed, default=1000, help="seed of the first episode (default: 1000)")
     compare.add_argument("--rl", default="terrains", metavar="MODEL", help="the label-free policy (default: terrains)")
     compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told policy (default: har-walk)")
     compare.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
@@ -321,7 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
     make.add_argument("out_dir", metavar="OUT_DIR")
     make.add_argument("--subjects", type=int, default=6, help="subjects, one CSV file each (default: 6)")
     make.add_argument("--seconds", type=_positive_float, default=30.0, help="seconds per activity (default: 30)")
-    make.add_argument("--seed", type=int, default=0)
+    make.add_argument("--seed", type=_seed, default=0)
     make.set_defaults(func=_cmd_har_make_data)
 
     def data_options(p: argparse.ArgumentParser) -> None:
@@ -331,7 +341,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--classifier", choices=("svm", "rf"), default="svm", help="RBF SVM or random forest (default: svm)")
         p.add_argument("--split", choices=("random", "subject"), default="random",
                        help="hold out random windows (the paper) or whole subjects (default: random)")
-        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("--seed", type=_seed, default=0)
 
     train = har_sub.add_parser("train", help="evaluate a classifier, then fit it on all the data and save it")
     data_options(train)

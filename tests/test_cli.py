@@ -82,3 +82,14 @@ def test_a_programming_error_keeps_its_traceback(monkeypatch, tmp_path):
     monkeypatch.setattr(env_module.Exo2DEnv, "_get_rew", broken_reward)
     with pytest.raises(ValueError, match="math domain error"):
         main(["render", "zero", "--seconds", "0.2", "--out", str(tmp_path / "x.gif")])
+
+
+def test_a_negative_seed_is_refused_in_one_line(capsys):
+    import pytest
+
+    for command in (["render", "zero", "--seed", "-1"], ["demo", "--seed", "-1"], ["evaluate", "walk", "--seed", "-1"],
+                    ["har-walk", "--seed", "-1"]):
+        with pytest.raises(SystemExit) as exit_info:
+            main(command)
+        assert exit_info.value.code == 2
+        assert "expected a whole number >= 0 (a seed), got '-1'" in capsys.readouterr().err
