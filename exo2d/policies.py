@@ -126,13 +126,17 @@ def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None)
     if ppo.observation_space.shape != (len(env_names),) or ppo.action_space.shape != (6,):
         raise Exo2DError(f"{model_path}: the model takes observations of shape {ppo.observation_space.shape} and gives "
                          f"actions of shape {ppo.action_space.shape}; this env has ({len(env_names)},) and (6,)")
-    normalizer = None
     normalize_path = folder / NORMALIZE_FILE
-    if normalize_path.is_file():
+    if not normalize_path.is_file():  # every exo2d training writes it: without it the policy sees unscaled inputs
+        raise Exo2DError(f"{folder}: no {NORMALIZE_FILE} beside {MODEL_FILE}; the policy needs its observation "
+                         "statistics (without them it walks wrong), so copy the whole training folder")
+    try:
         with open(normalize_path, "rb") as handle:
             normalizer = pickle.load(handle)
         normalizer.training = False
-        if normalizer.obs_rms.mean.shape != (len(env_names),):
-            raise Exo2DError(f"{normalize_path}: observation statistics of shape {normalizer.obs_rms.mean.shape}, "
-                             f"this env has ({len(env_names)},)")
+        shape = normalizer.obs_rms.mean.shape
+    except Exception as exc:  # a truncated or foreign file
+        raise Exo2DError(f"{normalize_path}: cannot be read as observation statistics ({type(exc).__name__}: {exc})") from None
+    if shape != (len(env_names),):
+        raise Exo2DError(f"{normalize_path}: observation statistics of shape {shape}, this env has ({len(env_names)},)")
     return TrainedPolicy(ppo, normalizer, config, info, folder)

@@ -302,7 +302,11 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     vec = make_vec_env(env_config, ppo_config, seed)
     try:
         if resume:
-            vec = VecNormalize.load(str(folder / NORMALIZE_FILE), vec)
+            try:
+                vec = VecNormalize.load(str(folder / NORMALIZE_FILE), vec)
+            except Exception as exc:  # missing, truncated or foreign
+                raise Exo2DError(f"{folder / NORMALIZE_FILE}: cannot be read to resume "
+                                 f"({type(exc).__name__}: {exc})") from None
             vec.training = True
             model = PPO.load(folder / MODEL_FILE, env=vec, device="cpu")
             done_before = model.num_timesteps
