@@ -61,6 +61,9 @@ class EnvConfig:
     """"position" mode: joint speed commanded per radian of angle error (1/s), up to the actuator's speed limit."""
     residual_range_rad: float = 0.5
     """"residual" mode: the target is the reference pose plus action times this (rad)."""
+    servo_feedforward: bool = False
+    """"residual" mode: add the reference's own joint speed to the servo's rate, so it tracks a moving reference
+    without the lag of a proportional servo (speed / servo_gain: about 0.4 rad at the swing knee)."""
 
     # -- leg alternation (case report 2.2) ---------------------------------------------------------
     alternate_legs: bool = True
@@ -166,6 +169,8 @@ class EnvConfig:
             raise Exo2DError(f"EnvConfig.flight_limit_s must be None or a number > 0, got {self.flight_limit_s!r}")
         if self.action_mode == "residual" and not self.gait.enabled:
             raise Exo2DError("EnvConfig.action_mode 'residual' needs gait=GaitConfig(clock_hz=...) > 0")
+        if not isinstance(self.servo_feedforward, bool):
+            raise Exo2DError(f"EnvConfig.servo_feedforward must be True or False, got {self.servo_feedforward!r}")
         if not isinstance(self.mirror_phase, bool):
             raise Exo2DError(f"EnvConfig.mirror_phase must be True or False, got {self.mirror_phase!r}")
         if self.mirror_phase and not self.gait.enabled:
@@ -515,8 +520,12 @@ class Exo2DEnv(gym.Env):
             reference = reference_pose(phase, c.gait.stance_fraction, c.gait.swing_knee_deg)
             target = [min(max(q + a * c.residual_range_rad, low), high)
                       for q, a, (low, high) in zip(reference, action, self._ranges)]
-        rates = [min(max(c.servo_gain * (q_target - q), -speed), speed)
-                 for q_target, q, speed in zip(target, self._state.joint_angles, self._max_speeds)]
+        feedforward = [0.0] * 6
+        if c.servo_feedforward and c.action_mode == "residual":  # the reference's joint speeds over the step
+            now = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction, c.gait.swing_knee_deg)
+            feedforward = [(q_next - q_now) / self._control_dt for q_next, q_now in zip(reference, now)]
+        rates = [min(max(c.servo_gain * (q_target - q) + v, -speed), speed)
+                 for q_target, q, v, speed in zip(target, self._state.joint_angles, feedforward, self._max_speeds)]
         self.biped.set_servos(rates, limits)
 
     def _simulate(self) -> Optional[np.ndarray]:

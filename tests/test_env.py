@@ -237,6 +237,7 @@ def test_out_of_range_actions_are_clipped():
         ({"stance_stiffness": (1.0, 2.0)}, "stance_stiffness"),
         ({"first_moving_leg": "middle"}, "first_moving_leg"),
         ({"mirror_phase": True}, "mirror_phase needs gait"),
+        ({"servo_feedforward": 1}, "servo_feedforward"),
         ({"mirror_phase": "yes", "gait": GaitConfig(clock_hz=1.0)}, "mirror_phase must be"),
         ({"speed": 3}, "unknown Exo2DEnv option"),
         ({"body": BodyConfig(thigh_length=0.45), "alternate_legs": "yes"}, "alternate_legs"),
@@ -588,3 +589,23 @@ def test_phase_mirroring_is_the_same_physics_seen_with_left_and_right_swapped():
         obs_m, r_m, *_ = mirrored.step(action_m)
         assert r_m == r_p
     assert halves == {False, True}
+
+
+def test_servo_feedforward_tracks_the_moving_reference_more_closely():
+    """A proportional servo trails a moving target by speed / gain; adding the reference's speed removes the lag."""
+    from exo2d.shaping import reference_pose
+
+    options = dict(body=BodyConfig(hips_on_one_axis=True), alternate_legs=False, action_mode="residual",
+                   residual_range_rad=0.25, switch_rule="clock", gait=GaitConfig(clock_hz=0.9))
+    errors = {}
+    for feedforward in (False, True):
+        env = Exo2DEnv(servo_feedforward=feedforward, **options)
+        env.reset(seed=0)
+        error = []
+        for _ in range(15):  # half a second: the swinging right knee and ankle move fastest
+            _, _, terminated, _, info = env.step(np.zeros(6, dtype=np.float32))
+            reference = np.array(reference_pose(info["time"] * 0.9))
+            error.append(np.abs(np.array(env.biped.state().joint_angles) - reference))
+            assert not terminated
+        errors[feedforward] = np.mean(error, axis=0)
+    assert errors[True][4] < 0.5 * errors[False][4]  # the right knee
