@@ -174,10 +174,6 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "et al. 2019)",
            "with the hips on one axis but no mirroring, seed 0 walked step-through at 1.24 m/s but with uneven step "
            "times (0.60 s against 0.51 s: a symmetry index of 18 %, the target is 10 %)"),
-    Change("the servos add the reference's own joint speed to their rate (servo_feedforward)",
-           "a proportional servo at 10 /s trails the reference by speed / 10: in mid-swing the knee lagged about "
-           "0.4 rad and reached 48 of its 63 degrees, and the trailing toe scuffed the ground (seed 0 of walk: 12 cm "
-           "of slip a step, quick: 14 cm). A stiffer servo (20 /s) learned nothing in 139k steps"),
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
            "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
@@ -195,7 +191,6 @@ WALK_ENV: Dict[str, Any] = {
     "gait": {"clock_hz": 0.9, "slip_weight": 20.0},
     "body": {"hips_on_one_axis": True},
     "mirror_phase": True,
-    "servo_feedforward": True,
 }
 
 WALK = Preset(
