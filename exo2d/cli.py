@@ -191,7 +191,7 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
 
     policy = load_policy(args.policy)
     if not policy.env_config.activity.enabled:
-        raise ValueError(f"{args.policy}: this policy was trained without activities; use one trained with "
+        raise Exo2DError(f"{args.policy}: this policy was trained without activities; use one trained with "
                          f"'--preset har-walk' or 'terrains' (bundled: har-walk, terrains)")
     har_path = args.har or bundled_har_model()
     model = HARModel.load(har_path) if args.labels == "har" else None

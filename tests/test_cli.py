@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 from PIL import Image
 
 import exo2d
@@ -72,8 +73,6 @@ def test_unwritable_output_is_a_one_line_error(tmp_path):
 def test_a_programming_error_keeps_its_traceback(monkeypatch, tmp_path):
     """The CLI turns only our own error type (and OSError) into one line: a bug, here a ValueError raised in a
     student's reward edit, must not be hidden behind "exo2d: error:" and exit 2."""
-    import pytest
-
     from exo2d import env as env_module
 
     def broken_reward(self, scored, hip_prev_x):
@@ -85,8 +84,6 @@ def test_a_programming_error_keeps_its_traceback(monkeypatch, tmp_path):
 
 
 def test_a_negative_seed_is_refused_in_one_line(capsys):
-    import pytest
-
     for command in (["render", "zero", "--seed", "-1"], ["demo", "--seed", "-1"], ["evaluate", "walk", "--seed", "-1"],
                     ["har-walk", "--seed", "-1"]):
         with pytest.raises(SystemExit) as exit_info:
@@ -95,6 +92,7 @@ def test_a_negative_seed_is_refused_in_one_line(capsys):
         assert "expected a whole number >= 0 (a seed), got '-1'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_policy_without_or_with_broken_observation_statistics_is_refused(tmp_path):
     """Without vecnormalize.pkl a policy walks wrong (0.77 m and 100 % falls instead of 2.56 m): refuse it."""
     import shutil

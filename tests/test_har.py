@@ -302,6 +302,7 @@ def run(*args):
     return subprocess.run([sys.executable, "-m", "exo2d", "har", *args], capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_cli_round_trip(tmp_path):
     data = tmp_path / "data"
     result = run("make-data", str(data), "--subjects", "3", "--seconds", "10", "--seed", "2")

@@ -333,6 +333,7 @@ def test_har_walk_draws_a_gif(tmp_path):
         assert gif.n_frames >= 40
 
 
+@pytest.mark.slow
 def test_har_walk_errors_are_one_line(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("time,activity,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z\n0.0,flying,0,0,9.8,0,0,0\n")
