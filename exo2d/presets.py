@@ -206,8 +206,7 @@ WALK = Preset(
 QUICK = dataclasses.replace(
     WALK,
     name="quick",
-    description="walk, sized for a lesson on a laptop (1.6 minutes on the learning benchmark's earlier 2-core "
-                "machine): 500k steps, "
+    description="walk, sized for a lesson on a laptop (see the learning benchmark for the time): 500k steps, "
                 "32 envs of 128 steps per rollout (walk: 8 of 512; the same 4,096-step rollouts, one policy "
                 "forward pass for 32 observations: 1.4x the fps), minibatches of 2,048.",
     ppo=dataclasses.replace(WALK.ppo, n_envs=32, n_steps=128, batch_size=2048),
