@@ -520,12 +520,11 @@ class Exo2DEnv(gym.Env):
             reference = reference_pose(phase, c.gait.stance_fraction, c.gait.swing_knee_deg)
             target = [min(max(q + a * c.residual_range_rad, low), high)
                       for q, a, (low, high) in zip(reference, action, self._ranges)]
-        feedforward = [0.0] * 6
-        if c.servo_feedforward and c.action_mode == "residual":  # the reference's joint speeds over the step
+        errors = [c.servo_gain * (q_target - q) for q_target, q in zip(target, self._state.joint_angles)]
+        if c.servo_feedforward and c.action_mode == "residual":  # plus the reference's joint speeds over the step
             now = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction, c.gait.swing_knee_deg)
-            feedforward = [(q_next - q_now) / self._control_dt for q_next, q_now in zip(reference, now)]
-        rates = [min(max(c.servo_gain * (q_target - q) + v, -speed), speed)
-                 for q_target, q, v, speed in zip(target, self._state.joint_angles, feedforward, self._max_speeds)]
+            errors = [e + (q_next - q_now) / self._control_dt for e, q_next, q_now in zip(errors, reference, now)]
+        rates = [min(max(e, -speed), speed) for e, speed in zip(errors, self._max_speeds)]
         self.biped.set_servos(rates, limits)
 
     def _simulate(self) -> Optional[np.ndarray]:
