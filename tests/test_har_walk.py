@@ -317,7 +317,9 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
     assert {(r["controller"], r["activity"]) for r in data["rows"]} == {
         (c, a) for c in ("pd", "rl", "har-rl") for a in ("walk", "stairs_up", "stairs_down", "slope")}
     for row in data["rows"]:
-        assert set(row) >= {"controller", "activity", "speed_mps", "metabolic_j_per_kg", "stability_cm", "fall_rate", "adaptation_s"}
+        assert set(row) >= {"controller", "activity", "speed_mps", "metabolic_j_per_kg", "stability_cm", "fall_rate", "adaptation_s",
+                            "step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction",
+                            "flight_fraction", "step_through"}
         assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
 
 

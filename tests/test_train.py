@@ -126,6 +126,8 @@ def test_evaluate_json_matches_a_hand_rollout(trained):
     assert scores["mean_return"] == pytest.approx(np.mean(returns))
     assert scores["mean_episode_s"] == pytest.approx(np.mean(lengths))
     assert set(scores["reward_terms"]) == {"hip", "knee", "foot", "forward", "posture", "inclination"}
+    assert set(scores) >= {"step_length_left_m", "step_length_right_m", "step_length_symmetry_pct",
+                           "step_time_symmetry_pct", "double_support_fraction", "flight_fraction", "step_through"}
 
 
 def test_render_and_evaluate_cli_with_a_trained_folder(tmp_path, trained):
