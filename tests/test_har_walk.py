@@ -344,3 +344,19 @@ def test_har_walk_errors_are_one_line(tmp_path):
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
     result = run("har-walk", "--policy", "walk")
     assert result.returncode == 2 and "without activities" in result.stderr
+
+
+def test_the_compare_tables_show_the_step_symmetry():
+    from dataclasses import asdict
+
+    from exo2d.compare import CompareConfig, markdown_tables
+
+    row = {"controller": "rl", "activity": "walk", "speed_mps": 1.2, "speed_mps_std": 0.1, "metabolic_j_per_kg": 2.0,
+           "metabolic_j_per_kg_std": 0.2, "stability_cm": 1.5, "stability_cm_std": 0.3, "fall_rate": 0.0,
+           "step_length_symmetry_pct": 3.4, "step_through": True}
+    limp = {**row, "controller": "pd", "step_length_symmetry_pct": None, "step_through": False}
+    adaptation = [{"controller": "rl", "adaptation_s": 1.0, "adaptation_std_s": 0.1, "settled": 3, "episodes": 3,
+                   "fell": 0, "label_delay_s": float("nan")}]
+    text = markdown_tables({"rows": [row, limp], "adaptation": adaptation, "config": asdict(CompareConfig())})
+    assert "| step length SI (%) | step-through |" in text
+    assert "| 0% | 3 | yes |" in text and "| 0% | - | no |" in text
