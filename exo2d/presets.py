@@ -173,7 +173,8 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "observation and its action's halves are swapped, so both legs get the same controller (Abdolhosseini "
            "et al. 2019)",
            "with the hips on one axis but no mirroring, seed 0 walked step-through at 1.24 m/s but with uneven step "
-           "times (0.60 s against 0.51 s: a symmetry index of 18 %, the target is 10 %)"),
+           "times (0.60 s against 0.51 s: a symmetry index of 18 %, the target is 10 %), seed 1 with uneven step "
+           "lengths (0.72 m against 0.62 m: 15 %); with it, every seed of walk and quick stays within 5.2 %"),
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
            "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
