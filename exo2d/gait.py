@@ -89,7 +89,7 @@ def symmetry_index(left: Optional[float], right: Optional[float]) -> Optional[fl
     return 0.0 if total == 0 else 200.0 * abs(left - right) / total
 
 
-def _footfalls(landings: List[Tuple[float, int]], ankles_x: np.ndarray, times: np.ndarray):
+def _footfalls(landings: List[Tuple[int, int]], ankles_x: np.ndarray, times: np.ndarray):
     """(time, foot, step length, step time) of each landing (t index, foot), in time order."""
     result, last = [], {}
     for t, foot in sorted(landings):
