@@ -249,8 +249,10 @@ def mirrored_name(name: str) -> str:
 class Exo2DEnv(gym.Env):
     """A bipedal lower-limb exoskeleton with six actuated joints learning to walk (case report).
 
-    A Pymunk model (``exo2d.body``) in the sagittal plane: a pelvis with two hips
-    0.2 m apart, 0.4 m thighs and shanks, feet, on flat ground with friction.
+    A Pymunk model (``exo2d.body``) in the sagittal plane: a pelvis whose two hip
+    points are 0.2 m apart (the hip joints themselves, or with
+    ``BodyConfig(hips_on_one_axis=True)`` markers, the joints at the pelvis
+    centre), 0.4 m thighs and shanks, feet, on flat ground with friction.
     Control at ``control_hz`` (30 Hz), physics at ``physics_hz`` (240 Hz).
 
     ## Action space
@@ -317,7 +319,10 @@ class Exo2DEnv(gym.Env):
     position-controlled actuators; ``reward_leg="stance"``; ``stance_actuated``;
     ``flight_limit_s`` and ``min_speed_mps`` terminations; the ``imitation`` and
     ``slip`` reward terms of ``exo2d.shaping``, which then appear in
-    ``info["reward_terms"]`` too. The ``walk`` training preset uses them.
+    ``info["reward_terms"]`` too; ``mirror_phase`` (in the second half of each
+    stride the observation is mirrored, left and right swapped and the clock
+    half a stride on, and the action's halves are swapped);
+    ``servo_feedforward``. The ``walk`` training preset uses several of them.
 
     ## Arguments
     ``Exo2DEnv(render_mode=None, config=None, **overrides)``: ``config`` is an
@@ -344,9 +349,9 @@ class Exo2DEnv(gym.Env):
         self.config = config
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
-        self.observation_names = observation_names(config)
-        self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
         table = observation_table(config)
+        self.observation_names = tuple(name for name, _, _ in table)
+        self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
         self._obs_low = np.array([low for _, low, _ in table], dtype=np.float32)
         self._obs_high = np.array([high for _, _, high in table], dtype=np.float32)
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float32)
