@@ -1,5 +1,11 @@
 """``python -m exo2d``: the command-line interface."""
 
-from .cli import main
+import sys
+
+try:
+    from .cli import main
+except KeyboardInterrupt:  # Ctrl-C while the command is still starting up
+    print("exo2d: interrupted", file=sys.stderr)
+    raise SystemExit(130) from None
 
 raise SystemExit(main())

@@ -89,11 +89,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     policy = load_policy(args.model)
     overrides = {"max_episode_seconds": args.seconds} if args.seconds else {}
     env = policy.make_env(**overrides)
+    if not args.json:  # the heading first, so a long evaluation shows it has started
+        print(f"{args.model}: {args.episodes} episodes of up to {env.config.max_episode_seconds:g} s", flush=True)
     result = gait.evaluate(policy, env, episodes=args.episodes, seed=args.seed)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{args.model}: {result['episodes']} episodes of up to {env.config.max_episode_seconds:g} s")
     print(f"  distance {result['mean_distance_m']:.2f} m, speed {result['mean_speed_mps']:.2f} m/s, "
           f"fall rate {result['fall_rate']:.0%}, episode {result['mean_episode_s']:.1f} s, return {result['mean_return']:.1f}")
     print(f"  steps {result['step_frequency_hz']:.2f}/s, foot slip {100 * result['foot_slip_m_per_step']:.1f} cm per step, "
@@ -368,12 +369,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the ``exo2d`` command with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
         return args.func(args)
     except KeyboardInterrupt:
         print("exo2d: interrupted", file=sys.stderr)

@@ -163,10 +163,12 @@ def test_ctrl_c_or_a_kill_saves_and_exits(tmp_path, signum):
 def test_ctrl_c_stops_an_evaluation_with_one_line():
     process = subprocess.Popen([sys.executable, "-m", "exo2d", "evaluate", "walk", "--episodes", "1000"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(3.0)
+    heading = process.stdout.readline()  # printed once the policy is loaded and the episodes begin
+    assert heading.startswith("walk: 1000 episodes of up to")
+    time.sleep(0.5)
     os.killpg(process.pid, signal.SIGINT)
     stdout, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130
+    assert process.returncode == 130, stderr
     assert stderr.strip() == "exo2d: interrupted"
 
 
