@@ -185,6 +185,12 @@ class BodyConfig:
         """Mass of the whole body (kg)."""
         return self.pelvis_mass + 2 * (self.thigh_mass + self.shank_mass + self.foot_mass)
 
+    def foot_outline(self) -> List[Tuple[float, float]]:
+        """The foot's polygon in its own frame (origin at the ankle): heel, toe, toe top, ankle, heel top (m)."""
+        sole = -self.ankle_height
+        return [(-self.heel_length, sole), (self.toe_length, sole), (self.toe_length, sole + 0.03), (0.0, 0.0),
+                (-self.heel_length, sole + 0.04)]
+
 
 class Pose(NamedTuple):
     """Where everything is, in world coordinates: what the renderer draws."""
@@ -284,8 +290,7 @@ class Biped:
         self.shanks: List[pymunk.Body] = []
         self.feet: List[pymunk.Body] = []
         self.foot_shapes: List[pymunk.Poly] = []
-        sole = -c.ankle_height
-        foot_outline = [(-c.heel_length, sole), (c.toe_length, sole), (c.toe_length, sole + 0.03), (0.0, 0.0), (-c.heel_length, sole + 0.04)]
+        foot_outline = c.foot_outline()
         self._foot_outline = np.array(foot_outline)
         self._foot_vertices = [(float(x), float(y)) for x, y in foot_outline]
         angles = [float(a) for a in joint_angles]

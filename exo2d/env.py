@@ -493,7 +493,7 @@ class Exo2DEnv(gym.Env):
             if emphasis is not None:
                 terms["forward"] *= emphasis.speed
             if c.gait.imitation_weight > 0:
-                reference = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction, c.gait.swing_knee_deg)
+                reference = reference_pose(self._time * c.gait.clock_hz, c.gait)
                 terms["imitation"] = r_imitation(self._state.joint_angles, reference, c.gait)
             if c.gait.slip_weight > 0:
                 terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
@@ -522,12 +522,12 @@ class Exo2DEnv(gym.Env):
             target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._ranges)]
         else:  # residual: around the reference pose of the coming step, within each joint's range
             phase = (self._time + self._control_dt) * c.gait.clock_hz
-            reference = reference_pose(phase, c.gait.stance_fraction, c.gait.swing_knee_deg)
+            reference = reference_pose(phase, c.gait)
             target = [min(max(q + a * c.residual_range_rad, low), high)
                       for q, a, (low, high) in zip(reference, action, self._ranges)]
         errors = [c.servo_gain * (q_target - q) for q_target, q in zip(target, self._state.joint_angles)]
         if c.servo_feedforward and c.action_mode == "residual":  # plus the reference's joint speeds over the step
-            now = reference_pose(self._time * c.gait.clock_hz, c.gait.stance_fraction, c.gait.swing_knee_deg)
+            now = reference_pose(self._time * c.gait.clock_hz, c.gait)
             errors = [e + (q_next - q_now) / self._control_dt for e, q_next, q_now in zip(errors, reference, now)]
         rates = [min(max(e, -speed), speed) for e, speed in zip(errors, self._max_speeds)]
         self.biped.set_servos(rates, limits)

@@ -16,11 +16,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence, Tuple
+from typing import TYPE_CHECKING, Sequence, Tuple
 
 import numpy as np
 
 from .errors import Exo2DError, check_numbers
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .body import BodyConfig
 
 
 @dataclass(frozen=True)
@@ -37,11 +40,22 @@ class GaitConfig:
     """Fraction of a stride a foot spends on the ground in the reference."""
     swing_knee_deg: float = 60.0
     """Knee flexion of the reference in mid-swing (degrees, on top of its 3 degree base)."""
+    swing_knee_peak: float = 0.35
+    """Where in the swing the reference knee is most flexed (0 = toe-off, 1 = heel strike)."""
+    swing_knee_width: float = 0.09
+    """Width of the reference's swing knee bend (fraction of a stride, a Gaussian's sigma)."""
+    swing_ankle_deg: float = 0.0
+    """Dorsiflexion (toes up) the reference adds in swing (degrees), peaking just after the knee."""
     slip_weight: float = 0.0
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
 
     def __post_init__(self) -> None:
-        check_numbers(self, ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight", "swing_knee_deg"))
+        check_numbers(self, ("clock_hz", "imitation_weight", "imitation_sharpness", "slip_weight", "swing_knee_deg",
+                             "swing_ankle_deg"))
+        if not 0.0 <= self.swing_knee_peak <= 1.0:
+            raise Exo2DError(f"GaitConfig.swing_knee_peak must be in [0, 1], got {self.swing_knee_peak!r}")
+        if not 0.01 <= self.swing_knee_width <= 0.25:
+            raise Exo2DError(f"GaitConfig.swing_knee_width must be in [0.01, 0.25], got {self.swing_knee_width!r}")
         if not 0.3 <= self.stance_fraction <= 0.8:
             raise Exo2DError(f"GaitConfig.stance_fraction must be in [0.3, 0.8], got {self.stance_fraction!r}")
         if self.imitation_weight > 0 and self.clock_hz <= 0:
@@ -58,20 +72,37 @@ def _bump(p: float, centre: float, width: float) -> float:
     return math.exp(-0.5 * (d / width) ** 2)
 
 
-def reference_leg(p: float, stance_fraction: float = 0.6, swing_knee_deg: float = 60.0) -> Tuple[float, float, float]:
+def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, float, float]:
     """(hip, knee, ankle) joint angles (rad) of one leg at stride phase ``p`` (0 = heel strike)."""
     p = p % 1.0
     hip = math.radians(7.5 + 17.5 * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p))))
-    swing_mid = stance_fraction + (1 - stance_fraction) * 0.35
-    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + swing_knee_deg * _bump(p, swing_mid, 0.09) + 3.0)
-    ankle = math.radians(-15.0 * _bump(p, stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12))
+    swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
+    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0)
+    ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
+                         + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
     return hip, knee, ankle
 
 
-def reference_pose(phase: float, stance_fraction: float = 0.6, swing_knee_deg: float = 60.0) -> Tuple[float, ...]:
+def reference_pose(phase: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, ...]:
     """The six reference joint angles (action order) at the left leg's stride phase; the right is half a stride on."""
-    return (reference_leg(phase, stance_fraction, swing_knee_deg)
-            + reference_leg(phase + 0.5, stance_fraction, swing_knee_deg))
+    return reference_leg(phase, gait) + reference_leg(phase + 0.5, gait)
+
+
+def reference_clearance(p: float, gait: GaitConfig, body: "BodyConfig") -> float:
+    """Height (m) of the swing foot's lowest sole point above the stance foot's, both legs in the reference pose.
+
+    Forward kinematics with the pelvis upright: at stride phase ``p`` of one
+    leg, that leg's sole against the other leg's (half a stride on). Negative:
+    the reference would push that foot into the ground.
+    """
+    outline = body.foot_outline()
+
+    def lowest(hip: float, knee: float, ankle: float) -> float:
+        shank, foot = hip + knee, hip + knee + ankle
+        ankle_y = -math.cos(hip) * body.thigh_length - math.cos(shank) * body.shank_length
+        return ankle_y + min(math.sin(foot) * x + math.cos(foot) * y for x, y in outline)
+
+    return lowest(*reference_leg(p, gait)) - lowest(*reference_leg(p + 0.5, gait))
 
 
 def r_imitation(angles: Sequence[float], reference: Sequence[float], config: GaitConfig) -> float:
