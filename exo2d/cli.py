@@ -25,6 +25,11 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _seconds_or_zero(text: str) -> float:
+    """An argparse type: 0 (off) or a number of seconds > 0."""
+    return 0.0 if text.strip() in ("0", "0.0") else _positive_float(text)
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
     from .rollout import render_gif
 
@@ -176,9 +181,12 @@ def _cmd_har_predict(args: argparse.Namespace) -> int:
 def _cmd_har_sweep(args: argparse.Namespace) -> int:
     from . import har
 
+    from .har_stream import StreamConfig
+
     recordings = har.load_recordings(args.data, rate_hz=args.rate)
+    stream = None if args.hop == 0 else StreamConfig(hop_s=args.hop, votes=args.votes)
     rows = har.window_sweep(recordings, args.windows, args.classifier, args.split, seed=args.seed,
-                            rate_hz=args.rate, overlap=args.overlap)
+                            rate_hz=args.rate, overlap=args.overlap, stream=stream)
     print(har.sweep_table(rows))
     return 0
 
@@ -363,6 +371,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = har_sub.add_parser("sweep", help="accuracy and processing time against window size (paper Table 2)")
     data_options(sweep)
     sweep.add_argument("--windows", type=_window_sizes, default=[64, 128, 256], help="sizes (default: 64,128,256)")
+    sweep.add_argument("--hop", type=_seconds_or_zero, default=0.2,
+                       help="streaming: seconds between labels for the label-delay column (default 0.2; 0: no streaming)")
+    sweep.add_argument("--votes", type=_positive_int, default=3, help="streaming: majority of the last N labels (default 3)")
     sweep.set_defaults(func=_cmd_har_sweep)
     return parser
 

@@ -655,11 +655,16 @@ def evaluate_model(model: HARModel, recordings: Sequence[Recording]) -> Evaluati
 
 def window_sweep(recordings: Sequence[Recording], sizes: Sequence[int] = (64, 128, 256), classifier: str = "svm",
                  split: str = "random", seed: int = 0, rate_hz: float = 50.0, overlap: float = 0.5,
-                 repeats: int = 5, config: ClassifierConfig = ClassifierConfig()) -> List[Dict[str, float]]:
+                 repeats: int = 5, config: ClassifierConfig = ClassifierConfig(),
+                 stream: Any = None) -> List[Dict[str, float]]:
     """The HAR paper's Table 2: test accuracy and processing time for each window size.
 
     Processing time is the wall time to featurise and classify all test windows
     (mean and standard deviation over ``repeats`` runs), also given per window.
+    With ``stream`` (an ``exo2d.har_stream.StreamConfig``) each row also has the
+    streaming measures of that window size, subject-wise
+    (``exo2d.har_stream.evaluate_streaming``): ``median_delay_s`` after an
+    activity change, ``missed`` changes, ``streaming_accuracy``.
     """
     rows = []
     for size in sizes:
@@ -683,6 +688,13 @@ def window_sweep(recordings: Sequence[Recording], sizes: Sequence[int] = (64, 12
             "processing_std_s": float(np.std(times)),
             "ms_per_window": float(np.mean(times)) / max(1, len(test)) * 1e3,
         })
+        if stream is not None:
+            from .har_stream import evaluate_streaming
+
+            streamed = evaluate_streaming(recordings, int(size), classifier, stream, rate_hz, overlap,
+                                          folds=config.cv_folds, classifier_config=config)
+            rows[-1].update({key: streamed[key] for key in ("median_delay_s", "missed", "transitions",
+                                                            "streaming_accuracy", "hop_s")})
     return rows
 
 
@@ -758,12 +770,23 @@ def learning_curve_figure(windows: Windows, path: PathLike, model: HARModel, spl
 
 
 def sweep_table(rows: Sequence[Dict[str, float]]) -> str:
-    """The window sweep as a Markdown table (the HAR paper's Table 2, with CV and per-window time)."""
-    lines = ["| window (samples) | seconds | test accuracy | CV accuracy | test windows | processing (s) | per window (ms) |",
-             "|---|---|---|---|---|---|---|"]
+    """The window sweep as a Markdown table (the HAR paper's Table 2, with CV, per-window time and, if measured,
+    the streaming label delay)."""
+    streamed = all("median_delay_s" in r for r in rows)
+    head = "| window (samples) | seconds | test accuracy | CV accuracy | test windows | processing (s) | per window (ms) |"
+    if streamed:
+        head += " streaming accuracy | label delay (s) |"
+    lines = [head, "|---" * head.count(" |") + "|"]
     for r in rows:
-        lines.append(f"| {r['window']} | {r['seconds']:.2f} | {r['accuracy']:.3f} | {r['cv_mean']:.3f} +- {r['cv_std']:.3f} "
-                     f"| {r['test_windows']} | {r['processing_s']:.4f} +- {r['processing_std_s']:.4f} | {r['ms_per_window']:.3f} |")
+        line = (f"| {r['window']} | {r['seconds']:.2f} | {r['accuracy']:.3f} | {r['cv_mean']:.3f} +- {r['cv_std']:.3f} "
+                f"| {r['test_windows']} | {r['processing_s']:.4f} +- {r['processing_std_s']:.4f} | {r['ms_per_window']:.3f} |")
+        if streamed:
+            delay = r["median_delay_s"]
+            delay_text = "never" if delay is None or delay == math.inf else f"{delay:.2f}"
+            if r["missed"]:
+                delay_text += f" ({r['missed']} of {r['transitions']} changes missed)"
+            line += f" {r['streaming_accuracy']:.3f} | {delay_text} |"
+        lines.append(line)
     return "\n".join(lines)
 
 
