@@ -208,10 +208,19 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
 
         schedule = Path(__file__).resolve().parent / "data" / "har_schedule.csv"
     recording = load_schedule(schedule, rate_hz=model.windows.rate_hz if model else 50.0)
+    stream = None
+    if args.hop:
+        from .har_stream import StreamConfig
+
+        stream = StreamConfig(hop_s=args.hop, votes=args.votes)
     result = har_walk(policy, recording, model, labels=args.labels, gif=args.gif, seed=args.seed, seconds=args.seconds,
-                      frame_every=args.frame_every)
+                      frame_every=args.frame_every, stream=stream)
     print(f"{args.policy} through {schedule}: {result.summary()}")
-    for e in result.events:
+    shown = result.events
+    if stream is not None:  # a label every hop: show where it changes
+        shown = [e for k, e in enumerate(result.events) if k == 0 or e.predicted != result.events[k - 1].predicted]
+        print(f"  (streamed every {stream.hop_s:g} s, a vote of {stream.votes}; the {len(shown)} changes of label:)")
+    for e in shown:
         mark = "" if e.predicted == e.true else "   <- wrong"
         print(f"  t = {e.time_s:5.2f} s  window {e.window_start_s:5.2f}-{e.time_s:5.2f} s  HAR: {e.predicted:12s} true: {e.true}{mark}")
     if args.gif:
@@ -315,6 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
     har_walk.add_argument("--seconds", type=_positive_float, help="stop after this long (default: the whole schedule)")
     har_walk.add_argument("--frame-every", type=_positive_int, default=2, metavar="N",
                           help="draw every N-th step into the GIF (default: 2, i.e. 15 frames/s)")
+    har_walk.add_argument("--hop", type=_seconds_or_zero, default=0.0,
+                          help="stream: classify the latest window every HOP seconds (default 0: once per window step)")
+    har_walk.add_argument("--votes", type=_positive_int, default=3, help="with --hop: majority of the last N labels")
     har_walk.add_argument("--seed", type=_seed, default=0)
     har_walk.set_defaults(func=_cmd_har_walk)
 

@@ -124,6 +124,10 @@ class EnvConfig:
     """End the episode when the pelvis falls behind a line moving at this speed (m/s); None: never."""
     min_speed_grace_s: float = 2.0
     """Head start of that line (s): it leaves x = 0 at this time."""
+    min_speed_final_mps: Optional[float] = None
+    """The line speeds up from min_speed_mps (as it leaves x = 0) to this over min_speed_ramp_s; None: constant."""
+    min_speed_ramp_s: float = 6.0
+    """How long the line takes to reach min_speed_final_mps (s)."""
 
     def __post_init__(self) -> None:
         for name, kind in (("body", BodyConfig), ("reward", RewardConfig), ("terrain", Terrain), ("gait", GaitConfig),
@@ -179,6 +183,16 @@ class EnvConfig:
             raise Exo2DError("EnvConfig.switch_rule 'clock' needs gait=GaitConfig(clock_hz=...) > 0")
         if self.min_speed_mps is not None and not (isinstance(self.min_speed_mps, (int, float)) and self.min_speed_mps > 0):
             raise Exo2DError(f"EnvConfig.min_speed_mps must be None or a number > 0, got {self.min_speed_mps!r}")
+        if self.min_speed_final_mps is not None:
+            if self.min_speed_mps is None:
+                raise Exo2DError("EnvConfig.min_speed_final_mps needs min_speed_mps (the speed the line starts at)")
+            if not (isinstance(self.min_speed_final_mps, (int, float)) and math.isfinite(self.min_speed_final_mps)
+                    and self.min_speed_final_mps >= self.min_speed_mps):
+                raise Exo2DError(f"EnvConfig.min_speed_final_mps must be a number >= min_speed_mps "
+                                 f"({self.min_speed_mps}), got {self.min_speed_final_mps!r}")
+            if not (isinstance(self.min_speed_ramp_s, (int, float)) and math.isfinite(self.min_speed_ramp_s)
+                    and self.min_speed_ramp_s > 0):
+                raise Exo2DError(f"EnvConfig.min_speed_ramp_s must be a time > 0 s, got {self.min_speed_ramp_s!r}")
         if self.min_swing_s > self.max_swing_s:
             raise Exo2DError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed max_swing_s ({self.max_swing_s})")
         for name in ("stance_stiffness", "stance_damping"):
@@ -573,9 +587,17 @@ class Exo2DEnv(gym.Env):
         if c.min_speed_mps is not None:  # the line moves at min_speed_mps times the activity's speed emphasis
             emphasis = self._emphasis()
             speed_emphasis = emphasis.speed if emphasis is not None else 1.0
-            self._required_m += c.min_speed_mps * speed_emphasis * self._control_dt
+            self._required_m += self._line_speed() * speed_emphasis * self._control_dt
             too_slow = speed_emphasis > 0 and self.distance < self._required_m
         return bool(fell), bool(flight), bool(too_slow)
+
+    def _line_speed(self) -> float:
+        """Speed of the minimum-speed line now (m/s): min_speed_mps, rising to min_speed_final_mps if set."""
+        c = self.config
+        if c.min_speed_final_mps is None:
+            return c.min_speed_mps
+        ramp = min(max((self._time - c.min_speed_grace_s) / c.min_speed_ramp_s, 0.0), 1.0)
+        return c.min_speed_mps + (c.min_speed_final_mps - c.min_speed_mps) * ramp
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode is None:

@@ -53,6 +53,10 @@ class HARInTheLoop(gym.Wrapper):
             activity does, the moment it changes) or "none" (the policy keeps being told
             ``initial_label``).
         initial_label: what the policy is told before the first window completes.
+        stream: an ``exo2d.har_stream.StreamConfig``: classify the latest window every
+            ``hop_s`` and tell the policy the vote of the last ``votes`` labels
+            (``exo2d.har_stream.StreamingClassifier``). Without it (the default), one label
+            per window at the model's own overlap (every 1.28 s for the bundled model).
 
     ``info`` gains ``true_activity``, ``told_activity`` and ``har_events`` (the
     windows classified during that step, as ``LabelEvent``s). The episode is
@@ -60,7 +64,7 @@ class HARInTheLoop(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, recording: Any, har_model: Any = None, labels: str = "har",
-                 initial_label: str = "walk") -> None:
+                 initial_label: str = "walk", stream: Any = None) -> None:
         super().__init__(env)
         base = env.unwrapped
         if not getattr(base.config, "activity", None) or not base.config.activity.enabled:
@@ -84,6 +88,11 @@ class HARInTheLoop(gym.Wrapper):
             self._step = har_model.windows.step
             if len(recording) < self._window:
                 raise Exo2DError(f"{recording.source}: {len(recording)} samples, the HAR model's window needs {self._window}")
+        self._streamer = None
+        if stream is not None and har_model is not None:
+            from .har_stream import StreamingClassifier
+
+            self._streamer = StreamingClassifier(har_model, stream)
         self.events: List[LabelEvent] = []
 
     def _sample_index(self, t: float) -> int:
@@ -98,6 +107,9 @@ class HARInTheLoop(gym.Wrapper):
         self._told = self._true[0] if self.labels == "truth" else self.initial_label
         base.set_label(self._told)
         self._next_window = 0  # index of the next window to classify
+        self._next_sample = 0  # index of the next sample to stream
+        if self._streamer is not None:
+            self._streamer.reset()
         self.events = []
         obs = base.observation()
         info.update(true_activity=self._true[0], told_activity=self._told, har_events=[])
@@ -110,7 +122,16 @@ class HARInTheLoop(gym.Wrapper):
         index = self._sample_index(t)
         true = self._true[index]
         new_events: List[LabelEvent] = []
-        if self.labels == "har":
+        if self.labels == "har" and self._streamer is not None:
+            while self._next_sample <= index:
+                label = self._streamer.push(self.recording.signals[self._next_sample])
+                if label is not None:
+                    start = self._next_sample - self._window + 1
+                    new_events.append(LabelEvent(t, float(self._times[start]), label,
+                                                 str(self.recording.activities[self._next_sample])))
+                    self._told = activity_of_label(label)
+                self._next_sample += 1
+        elif self.labels == "har":
             while self._next_window * self._step + self._window - 1 <= index:
                 start = self._next_window * self._step
                 last = start + self._window - 1
@@ -175,10 +196,10 @@ class HarWalkResult:
 
 
 def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "har", gif: Any = None,
-             seed: int = 0, seconds: Optional[float] = None, frame_every: int = 2) -> HarWalkResult:
+             seed: int = 0, seconds: Optional[float] = None, frame_every: int = 2, stream: Any = None) -> HarWalkResult:
     """Walk ``policy`` (a ``TrainedPolicy`` made with activities) through ``recording``'s schedule with HAR in the loop.
 
-    With ``gif``, draws every ``frame_every``-th step (terrain, walker, true and
+    ``stream`` (an ``exo2d.har_stream.StreamConfig``) streams the labels as in ``HARInTheLoop``. With ``gif``, draws every ``frame_every``-th step (terrain, walker, true and
     told activity) and writes the GIF there.
     """
     from .env import Exo2DEnv
@@ -190,7 +211,7 @@ def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "
     full_stairs = replace(policy.env_config.terrain, step_rise_range_m=None)  # no training curriculum
     env = HARInTheLoop(Exo2DEnv(render_mode=render_mode, config=policy.env_config, terrain=full_stairs,
                                 max_episode_seconds=max(length, 1.0 / 30.0), min_speed_mps=None, flight_limit_s=None),
-                       recording, har_model, labels=labels)
+                       recording, har_model, labels=labels, stream=stream)
     frames = []
     told_right = steps = 0
     try:

@@ -268,6 +268,29 @@ def test_a_label_appears_exactly_when_its_window_completes(har_model):
     assert env.unwrapped.activity == "stairs_up" and env.unwrapped.course.kind == "stairs_up"
 
 
+def test_a_streamed_label_comes_every_hop_and_is_the_streaming_classifiers(har_model):
+    from exo2d.har_loop import HARInTheLoop
+    from exo2d.har_stream import StreamConfig, stream
+    from exo2d.imu import schedule_recording
+
+    recording = schedule_recording((("walking", 4.0), ("stairs_up", 6.0)), subject=8, seed=2)
+    config = StreamConfig(hop_s=0.2, votes=3)
+    env = HARInTheLoop(Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk"), max_episode_seconds=10.0,
+                                                 fall_height=-5.0, fall_tilt_deg=179.0)),
+                       recording, har_model, labels="har", initial_label="stand", stream=config)
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.zeros(6))
+        for event in info["har_events"]:
+            assert info["told_activity"] == activity_of_label(env.events[-1].predicted)
+        done = terminated or truncated
+    expected = stream(har_model, recording, config)
+    assert [e.predicted for e in env.events] == [label.label for label in expected]
+    assert np.diff([e.window_start_s for e in env.events]) == pytest.approx(0.2)  # a window every hop
+    assert env.events[0].time_s - recording.times[har_model.windows.window - 1] < 1.0 / 30.0 + 1e-9
+
+
 def test_the_wrapper_refuses_an_env_without_activities(har_model):
     from exo2d.errors import Exo2DError
     from exo2d.har_loop import HARInTheLoop
