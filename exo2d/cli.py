@@ -33,7 +33,7 @@ def _seconds_or_zero(text: str) -> float:
 def _cmd_render(args: argparse.Namespace) -> int:
     from .rollout import render_gif
 
-    episode = render_gif(args.model, args.out, seconds=args.seconds, seed=args.seed)
+    episode = render_gif(args.model, args.out, seconds=args.seconds, seed=args.seed, trust=args.trust)
     end = "fell" if episode.terminated else "did not fall"
     seconds = episode.infos[-1]["time"] if episode.infos else 0.0
     print(f"wrote {args.out}: {len(episode.frames)} frames, {seconds:.1f} s, "
@@ -91,7 +91,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from . import gait
     from .policies import load_policy
 
-    policy = load_policy(args.model)
+    policy = load_policy(args.model, trust=args.trust)
     overrides = {"max_episode_seconds": args.seconds} if args.seconds else {}
     env = policy.make_env(**overrides)
     if not args.json:  # the heading first, so a long evaluation shows it has started
@@ -160,7 +160,7 @@ def _cmd_har_evaluate(args: argparse.Namespace) -> int:
 
     from . import har
 
-    model = har.HARModel.load(args.model)
+    model = har.HARModel.load(args.model, trust=args.trust)
     recordings = har.load_recordings(args.data, rate_hz=model.windows.rate_hz)
     result = har.evaluate_model(model, recordings)
     print(json.dumps(result.to_dict(), indent=2) if args.json else result.summary())
@@ -170,7 +170,7 @@ def _cmd_har_evaluate(args: argparse.Namespace) -> int:
 def _cmd_har_predict(args: argparse.Namespace) -> int:
     from . import har
 
-    model = har.HARModel.load(args.model)
+    model = har.HARModel.load(args.model, trust=args.trust)
     recording = har.read_csv(args.file, rate_hz=model.windows.rate_hz, require_activity=False)
     print("start_s\tend_s\tactivity")
     for start, end, label in model.predict_recording(recording):
@@ -196,12 +196,12 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
     from .har_loop import har_walk, load_schedule
     from .policies import bundled_har_model, load_policy
 
-    policy = load_policy(args.policy)
+    policy = load_policy(args.policy, trust=args.trust)
     if not policy.env_config.activity.enabled:
         raise Exo2DError(f"{args.policy}: this policy was trained without activities; use one trained with "
                          f"'--preset har-walk' or 'terrains' (bundled: har-walk, terrains)")
     har_path = args.har or bundled_har_model()
-    model = HARModel.load(har_path) if args.labels == "har" else None
+    model = HARModel.load(har_path, trust=args.trust) if args.labels == "har" else None
     schedule = args.schedule
     if schedule == "sample":
         from pathlib import Path
@@ -268,7 +268,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     model_help = "a training folder (or its policy.zip), a bundled policy (walk, case-report, har-walk, terrains), or random / zero"
-    trust = "A model file is a pickle: loading it executes code, so use only model files you trust."
+    trust = ("Model files run no code when loaded; files saved by an older exo2d are pickles, which could, and "
+             "load only with --trust.")
 
     train = sub.add_parser("train", help="train a PPO policy (gamma = 1) and draw its progress",
                            description="Train a PPO policy with a preset; Ctrl-C saves and stops, --resume continues.")
@@ -293,6 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--seconds", type=_positive_float, help="episode length (default: the training env's)")
     evaluate.add_argument("--seed", type=_seed, default=0, help="seed of the first episode (then seed + 1, ...)")
     evaluate.add_argument("--json", action="store_true", help="print the measures as JSON")
+    evaluate.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     evaluate.set_defaults(func=_cmd_evaluate)
 
     demo = sub.add_parser("demo", help="a GIF of the bundled walker, no training")
@@ -307,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--out", default="walk.gif", help="GIF to write (default: walk.gif)")
     render.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
     render.add_argument("--seed", type=_seed, default=0, help="seed of the reset and of the random policy (default: 0)")
+    render.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     render.set_defaults(func=_cmd_render)
 
     har_walk = sub.add_parser("har-walk", help="walk through an IMU schedule with HAR in the loop and draw it",
@@ -328,6 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
                           help="stream: classify the latest window every HOP seconds (default 0: once per window step)")
     har_walk.add_argument("--votes", type=_positive_int, default=3, help="with --hop: majority of the last N labels")
     har_walk.add_argument("--seed", type=_seed, default=0)
+    har_walk.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     har_walk.set_defaults(func=_cmd_har_walk)
 
     compare = sub.add_parser("compare", help="PD baseline against RL without and with HAR labels (HAR paper Tables 3-4)",
@@ -373,11 +377,13 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("model", metavar="MODEL")
     evaluate.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them ('sample': the shipped data)")
     evaluate.add_argument("--json", action="store_true", help="print the scores as JSON")
+    evaluate.add_argument("--trust", action="store_true", help="allow an old pickled (joblib) model (it could run code)")
     evaluate.set_defaults(func=_cmd_har_evaluate)
 
     predict = har_sub.add_parser("predict", help="label every window of a recording", description=trust)
     predict.add_argument("model", metavar="MODEL")
     predict.add_argument("file", metavar="FILE.csv")
+    predict.add_argument("--trust", action="store_true", help="allow an old pickled (joblib) model (it could run code)")
     predict.set_defaults(func=_cmd_har_predict)
 
     sweep = har_sub.add_parser("sweep", help="accuracy and processing time against window size (paper Table 2)")

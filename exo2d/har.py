@@ -21,8 +21,9 @@ Evaluation follows the paper (a stratified 70/30 split and 5-fold CV) and adds a
 subject-wise evaluation (whole subjects held out), because random splits of
 overlapping windows from the same people inflate accuracy.
 
-Saved models are joblib (pickle) files: **loading one executes code**, so load
-only files you made or trust.
+Saved models are skops files: the fitted Pipeline without pickle, and loading
+refuses any type that is not a known scikit-learn or NumPy one, so a shared
+model file cannot run code.
 """
 
 from __future__ import annotations
@@ -482,15 +483,22 @@ class HARModel:
                 )
 
     def save(self, path: PathLike) -> Path:
-        """Write the model with joblib (atomically: a temporary file moved into place)."""
-        import joblib
+        """Write the model as a skops file (atomically: a temporary file moved into place).
+
+        skops stores the fitted Pipeline without pickle; ``load`` refuses any type
+        that is not a known scikit-learn or NumPy one, so the file cannot run code.
+        """
+        import skops.io
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.tmp")
-        payload = {"format": "exo2d-har-model", "version": 1, "model": self}
+        payload = {"format": MODEL_FORMAT, "version": 2, "estimator": self.estimator, "windows": asdict(self.windows),
+                   "labels": list(self.labels), "classifier": self.classifier, "feature_names": list(self.feature_names),
+                   "exo2d_version": self.exo2d_version,
+                   "hyperparameters": {k: float(v) for k, v in self.hyperparameters.items()}}
         try:
-            joblib.dump(payload, tmp)
+            skops.io.dump(payload, tmp)
             os.replace(tmp, path)
         finally:
             if tmp.exists():
@@ -498,20 +506,64 @@ class HARModel:
         return path
 
     @staticmethod
-    def load(path: PathLike) -> "HARModel":
-        """Read a model written by ``save``. **This executes code from the file: load only files you trust.**"""
-        import joblib
+    def load(path: PathLike, trust: bool = False) -> "HARModel":
+        """Read a model written by ``save``, running no code from the file.
+
+        A model saved by an older exo2d (a joblib pickle, which can run code when
+        read) loads only with ``trust=True``, with a warning.
+        """
+        import zipfile
 
         path = Path(path)
         if not path.is_file():
             raise Exo2DError(f"{path}: no such model file")
+        if not zipfile.is_zipfile(path):  # skops files are zips; joblib's are pickles
+            return _load_pickled_model(path, trust)
+        import skops.io
+
         try:
-            payload = joblib.load(path)
-        except Exception as exc:  # a file that is not a joblib pickle at all
+            untrusted = set(skops.io.get_untrusted_types(file=path))
+            unknown = sorted(untrusted - TRUSTED_MODEL_TYPES)
+            if unknown:
+                raise Exo2DError(f"{path}: refused: it holds types exo2d does not trust ({', '.join(unknown)})")
+            payload = skops.io.load(path, trusted=sorted(untrusted))
+        except Exo2DError:
+            raise
+        except Exception as exc:  # a zip that is not a skops file
             raise Exo2DError(f"{path}: not an exo2d HAR model ({type(exc).__name__}: {exc})") from None
-        if not (isinstance(payload, dict) and payload.get("format") == "exo2d-har-model" and isinstance(payload.get("model"), HARModel)):
+        if not (isinstance(payload, dict) and payload.get("format") == MODEL_FORMAT):
             raise Exo2DError(f"{path}: not an exo2d HAR model (made by 'exo2d har train')")
-        return payload["model"]
+        try:
+            return HARModel(estimator=payload["estimator"], windows=WindowConfig(**payload["windows"]),
+                            labels=tuple(payload["labels"]), classifier=str(payload["classifier"]),
+                            feature_names=tuple(payload["feature_names"]), exo2d_version=str(payload["exo2d_version"]),
+                            hyperparameters=dict(payload["hyperparameters"]))
+        except (KeyError, TypeError) as exc:
+            raise Exo2DError(f"{path}: an exo2d HAR model with a missing or bad field ({exc})") from None
+
+
+MODEL_FORMAT = "exo2d-har-model"
+TRUSTED_MODEL_TYPES = frozenset({"sklearn.tree._tree.Tree"})
+"""Types beyond skops' defaults that a HAR model may hold: the random forest's trees (arrays of split values)."""
+
+
+def _load_pickled_model(path: Path, trust: bool) -> HARModel:
+    """A model saved by an older exo2d with joblib: a pickle, loaded only when trusted."""
+    if not trust:
+        raise Exo2DError(f"{path}: an old HAR model, stored as a pickle, which can run code when loaded; if you made "
+                         f"it or trust it, load it with --trust (trust=True), or retrain it with 'exo2d har train'")
+    import warnings
+
+    import joblib
+
+    warnings.warn(f"{path}: loading a pickle because you trust it (it could run code)", stacklevel=3)
+    try:
+        payload = joblib.load(path)
+    except Exception as exc:  # a file that is not a joblib pickle at all
+        raise Exo2DError(f"{path}: not an exo2d HAR model ({type(exc).__name__}: {exc})") from None
+    if not (isinstance(payload, dict) and payload.get("format") == MODEL_FORMAT and isinstance(payload.get("model"), HARModel)):
+        raise Exo2DError(f"{path}: not an exo2d HAR model (made by 'exo2d har train')")
+    return payload["model"]
 
 
 def train_model(windows: Windows, classifier: str = "svm", split: str = "random", seed: int = 0,

@@ -1,15 +1,16 @@
 """Trained policies: loading a training folder (or a bundled policy) and running it in the env.
 
-A training folder holds ``policy.zip`` (the SB3 PPO model), ``vecnormalize.pkl``
+A training folder holds ``policy.zip`` (the SB3 PPO model), ``normalize.json``
 (its observation statistics) and ``preset.json`` (the env it was trained in,
-with the observation layout). Model files are pickles: loading one executes
-code, so load only files you trust.
+with the observation layout and the PPO settings). Loading runs no code from
+the files (``exo2d.model_files``): only the zip's weights are read, the
+network is built from ``preset.json``. Folders from before, with a pickled
+``vecnormalize.pkl``, load only with ``trust=True``.
 """
 
 from __future__ import annotations
 
 import json
-import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Optional, Tuple, Union
@@ -24,7 +25,9 @@ BUNDLED = ("walk", "case-report", "har-walk", "terrains")
 """Policies shipped with exo2d, by name."""
 
 MODEL_FILE = "policy.zip"
-NORMALIZE_FILE = "vecnormalize.pkl"
+NORMALIZE_FILE = "normalize.json"
+OLD_NORMALIZE_FILE = "vecnormalize.pkl"
+"""Observation statistics as exo2d wrote them before 0.x: a pickle, loaded only when trusted."""
 PRESET_FILE = "preset.json"
 
 
@@ -35,7 +38,7 @@ def bundled_dir(name: str) -> Path:
 
 def bundled_har_model() -> Path:
     """The shipped HAR model: an RBF SVM trained on the shipped sample ('exo2d har train sample --split subject')."""
-    return Path(__file__).resolve().parent / "data" / "har_model.joblib"
+    return Path(__file__).resolve().parent / "data" / "har_model.skops"
 
 
 def resolve(model: Union[str, Path]) -> Path:
@@ -58,9 +61,9 @@ class TrainedPolicy:
     """A PPO policy with its observation normalisation and the env config it was trained in."""
 
     model: Any
-    """The SB3 PPO model."""
+    """The policy: an SB3 PPO model while training, a ``model_files.PolicyWeights`` when loaded from disk."""
     normalizer: Any
-    """The VecNormalize object holding the observation statistics (or None)."""
+    """The observation statistics (``normalize_obs``), or None."""
     env_config: EnvConfig
     """The env it was trained in."""
     info: Dict[str, Any]
@@ -96,13 +99,14 @@ def check_layout(trained: Tuple[str, ...], env: Tuple[str, ...], source: str) ->
     raise Exo2DError(f"{source}: the policy was trained on {len(trained)} observation entries, this env has {len(env)}")
 
 
-def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None) -> TrainedPolicy:
-    """Load a trained policy (a training folder, its ``policy.zip`` or a bundled name).
+def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None, trust: bool = False) -> TrainedPolicy:
+    """Load a trained policy (a training folder, its ``policy.zip`` or a bundled name), running no code from it.
 
     With ``env_config``, the policy is checked against that env's observation
-    layout; otherwise it runs in the env it was trained in.
+    layout; otherwise it runs in the env it was trained in. ``trust=True``
+    allows an old folder's pickled ``vecnormalize.pkl`` (with a warning).
     """
-    from stable_baselines3 import PPO
+    from .model_files import load_pickled_statistics, load_policy_weights, load_statistics
 
     folder = resolve(model)
     model_path = folder / MODEL_FILE
@@ -112,6 +116,8 @@ def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None)
         info = json.loads((folder / PRESET_FILE).read_text())
         trained_config = env_config_from_dict(info["env"])
         trained_names = tuple(info["observation_names"])
+        net_arch = [int(n) for n in info["ppo"]["net_arch"]]
+        log_std_init = float(info["ppo"].get("log_std_init", 0.0))
     except FileNotFoundError:
         raise Exo2DError(f"{folder}: no {PRESET_FILE} beside {MODEL_FILE}: not a folder written by 'exo2d train'") from None
     except (ValueError, KeyError, TypeError) as exc:
@@ -119,24 +125,16 @@ def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None)
     config = env_config if env_config is not None else trained_config
     env_names = observation_names(config)
     check_layout(trained_names, env_names, str(folder))
-    try:
-        ppo = PPO.load(model_path, device="cpu")
-    except Exception as exc:  # a zip that is not an SB3 model, or made by an incompatible SB3
-        raise Exo2DError(f"{model_path}: cannot be loaded as a PPO model ({type(exc).__name__}: {exc})") from None
-    if ppo.observation_space.shape != (len(env_names),) or ppo.action_space.shape != (6,):
-        raise Exo2DError(f"{model_path}: the model takes observations of shape {ppo.observation_space.shape} and gives "
-                         f"actions of shape {ppo.action_space.shape}; this env has ({len(env_names)},) and (6,)")
+    weights = load_policy_weights(model_path, len(env_names), 6, net_arch, log_std_init)
     normalize_path = folder / NORMALIZE_FILE
-    if not normalize_path.is_file():  # every exo2d training writes it: without it the policy sees unscaled inputs
+    if normalize_path.is_file():
+        normalizer = load_statistics(normalize_path)
+    elif (folder / OLD_NORMALIZE_FILE).is_file():
+        normalizer = load_pickled_statistics(folder / OLD_NORMALIZE_FILE, trust=trust)
+    else:  # every exo2d training writes it: without it the policy sees unscaled inputs
         raise Exo2DError(f"{folder}: no {NORMALIZE_FILE} beside {MODEL_FILE}; the policy needs its observation "
                          "statistics (without them it walks wrong), so copy the whole training folder")
-    try:
-        with open(normalize_path, "rb") as handle:
-            normalizer = pickle.load(handle)
-        normalizer.training = False
-        shape = normalizer.obs_rms.mean.shape
-    except Exception as exc:  # a truncated or foreign file
-        raise Exo2DError(f"{normalize_path}: cannot be read as observation statistics ({type(exc).__name__}: {exc})") from None
+    shape = normalizer.obs_rms.mean.shape
     if shape != (len(env_names),):
         raise Exo2DError(f"{normalize_path}: observation statistics of shape {shape}, this env has ({len(env_names)},)")
-    return TrainedPolicy(ppo, normalizer, config, info, folder)
+    return TrainedPolicy(weights, normalizer, config, info, folder)

@@ -178,13 +178,6 @@ WALK_CHANGES: Tuple[Change, ...] = (
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
            "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
-    Change("the reference swing clears the ground: the knee bends most at 70 % of the stride over a wider bend "
-           "(GaitConfig.swing_knee_peak 0.25, swing_knee_width 0.12; normal walking: about 60 degrees at about 72 %, "
-           "Winter 1991) and the ankle dorsiflexes 12 degrees in swing (swing_ankle_deg)",
-           "the earlier reference put the swing foot 8 cm into the ground at toe-off and back to 0 cm in late swing "
-           "(exo2d.shaping.reference_clearance); the walkers dragged the toe at lift-off, 11-14 cm of slip a step, "
-           "three quarters of it in the first tenth of the swing. With it (tuning seeds 100, 101): 3.2 and 4.5 cm, "
-           "1.29 and 1.39 m/s"),
 )
 
 WALK_ENV: Dict[str, Any] = {
@@ -196,8 +189,7 @@ WALK_ENV: Dict[str, Any] = {
     "residual_range_rad": 0.25,
     "alternate_legs": False,
     "switch_rule": "clock",
-    "gait": {"clock_hz": 0.9, "slip_weight": 20.0, "swing_knee_peak": 0.25, "swing_knee_width": 0.12,
-             "swing_ankle_deg": 12.0},
+    "gait": {"clock_hz": 0.9, "slip_weight": 20.0},
     "body": {"hips_on_one_axis": True},
     "mirror_phase": True,
 }

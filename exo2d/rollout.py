@@ -88,12 +88,14 @@ def run_episode(env: Exo2DEnv, policy: Policy, seed: Optional[int] = None, secon
 
 
 def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds: float = 10.0, seed: int = 0,
-               env_options: Optional[Dict[str, Any]] = None, config: Optional[EnvConfig] = None) -> Episode:
+               env_options: Optional[Dict[str, Any]] = None, config: Optional[EnvConfig] = None,
+               trust: bool = False) -> Episode:
     """Roll ``policy`` out for ``seconds`` (or until a fall), drawing every step, and write a GIF to ``out``.
 
     ``policy`` is a callable, a built-in name (``random``, ``zero``), a training
     folder or a bundled policy name (``walk``, ``case-report``); a trained
-    policy runs in the env it was trained in unless ``config`` is given.
+    policy runs in the env it was trained in unless ``config`` is given;
+    ``trust`` allows an old folder's pickled statistics (``exo2d.policies.load_policy``).
     """
     from .render import save_gif
 
@@ -108,7 +110,7 @@ def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds
             if not Path(policy).exists() and str(policy) not in BUNDLED:
                 raise Exo2DError(f"unknown policy {str(policy)!r}: expected a training folder, a bundled policy "
                                  f"({', '.join(BUNDLED)}), {' or '.join(BUILTIN_POLICIES)}")
-            trained = load_policy(policy)
+            trained = load_policy(policy, trust=trust)
             config = config if config is not None else trained.env_config
             policy = trained
     options = {"max_episode_seconds": max(seconds, 1.0 / 30.0), **(env_options or {})}

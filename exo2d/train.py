@@ -2,7 +2,7 @@
 
 ``train(preset, out)`` writes into the folder ``out``:
 
-* ``policy.zip`` and ``vecnormalize.pkl``: the PPO model and its observation and
+* ``policy.zip`` and ``normalize.json``: the PPO model and its observation and
   reward statistics, with ``preset.json`` (the env config, the PPO settings and
   the observation layout);
 * ``progress.csv``: one row per rollout (steps, wall time, episode return,
@@ -22,7 +22,6 @@ import contextlib
 import csv
 import json
 import os
-import pickle
 import signal
 import threading
 import time
@@ -39,6 +38,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMoni
 from .body import BodyConfig
 from .env import EnvConfig, Exo2DEnv, observation_names
 from .errors import Exo2DError
+from .model_files import (ObservationNormalizer, RunningStatistics, load_statistics, restore_vec_normalize,
+                          save_statistics, saved_steps)
 from .presets import Preset, PPOConfig, env_config_from_dict, env_config_to_dict, get_preset
 from .policies import MODEL_FILE, NORMALIZE_FILE, PRESET_FILE, TrainedPolicy
 from .render import BipedRenderer, save_gif
@@ -53,13 +54,16 @@ def _atomic(path: Path):
 
 
 def _save_model(model: Any, normalizer: Any, folder: Path) -> None:
+    """The model as SB3's zip (only its weights are ever read back) and the statistics as JSON, each atomically."""
     folder.mkdir(parents=True, exist_ok=True)
     tmp = folder / f".{MODEL_FILE}.tmp.zip"  # SB3 appends .zip to names without it
-    model.save(tmp)
-    os.replace(tmp, folder / MODEL_FILE)
-    tmp_norm = _atomic(folder / NORMALIZE_FILE)
-    normalizer.save(tmp_norm)
-    os.replace(tmp_norm, folder / NORMALIZE_FILE)
+    try:
+        model.save(tmp)
+        os.replace(tmp, folder / MODEL_FILE)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    save_statistics(normalizer, folder / NORMALIZE_FILE)
 
 
 def _write_json(path: Path, data: Dict[str, Any]) -> None:
@@ -202,11 +206,11 @@ class TrainingCallback(BaseCallback):
         return record
 
 
-def _frozen(normalizer: VecNormalize) -> VecNormalize:
+def _frozen(normalizer: VecNormalize) -> ObservationNormalizer:
     """A copy of VecNormalize's statistics, without its envs, that evaluation does not update."""
-    copy = pickle.loads(pickle.dumps(normalizer))  # VecNormalize pickles without its venv
-    copy.training = False
-    return copy
+    obs = normalizer.obs_rms
+    return ObservationNormalizer(RunningStatistics(obs.mean.copy(), obs.var.copy(), obs.count), normalizer.clip_obs,
+                                 normalizer.epsilon, normalizer.norm_obs)
 
 
 def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env_names: List[str]) -> None:
@@ -247,6 +251,17 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
         rms.mean[index] = trained.normalizer.obs_rms.mean
         rms.var[index] = trained.normalizer.obs_rms.var
         rms.count = trained.normalizer.obs_rms.count
+
+
+def _new_model(vec: Any, ppo_config: PPOConfig, seed: int) -> Any:
+    """SB3's PPO with the preset's settings: every hyperparameter comes from ``PPOConfig``."""
+    return PPO(
+        "MlpPolicy", vec, gamma=ppo_config.gamma, gae_lambda=ppo_config.gae_lambda,
+        learning_rate=ppo_config.learning_rate, n_steps=ppo_config.n_steps, batch_size=ppo_config.batch_size,
+        n_epochs=ppo_config.n_epochs, clip_range=ppo_config.clip_range, ent_coef=ppo_config.ent_coef,
+        max_grad_norm=ppo_config.max_grad_norm, seed=seed, device="cpu", verbose=0,
+        policy_kwargs={"net_arch": list(ppo_config.net_arch), "log_std_init": ppo_config.log_std_init},
+    )
 
 
 def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optional[int] = None, seed: int = 0,
@@ -301,27 +316,24 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     }
     vec = make_vec_env(env_config, ppo_config, seed)
     try:
-        if resume:
+        if resume:  # a new model with the run's own settings, its weights and statistics read back (no pickles)
+            if not (folder / NORMALIZE_FILE).is_file():
+                raise Exo2DError(f"{folder}: no {NORMALIZE_FILE} to resume from (a folder from an older exo2d?)")
+            vec = restore_vec_normalize(vec, load_statistics(folder / NORMALIZE_FILE))
+            model = _new_model(vec, ppo_config, seed)
             try:
-                vec = VecNormalize.load(str(folder / NORMALIZE_FILE), vec)
-            except Exception as exc:  # missing, truncated or foreign
-                raise Exo2DError(f"{folder / NORMALIZE_FILE}: cannot be read to resume "
-                                 f"({type(exc).__name__}: {exc})") from None
-            vec.training = True
-            model = PPO.load(folder / MODEL_FILE, env=vec, device="cpu")
+                model.set_parameters(str(folder / MODEL_FILE), exact_match=True, device="cpu")
+            except Exception as exc:  # weights of another network, or a broken zip
+                raise Exo2DError(f"{folder / MODEL_FILE}: cannot be read to resume ({type(exc).__name__}: "
+                                 f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
+            model.num_timesteps = saved_steps(folder / MODEL_FILE)
             done_before = model.num_timesteps
             if done_before >= total:
                 raise Exo2DError(f"{folder} has already trained {done_before:,} steps; ask for more with --steps")
             start_wall = _last_wall(folder)
         else:
             vec = VecNormalize(vec, norm_obs=True, norm_reward=ppo_config.normalize_reward, gamma=ppo_config.gamma)
-            model = PPO(
-                "MlpPolicy", vec, gamma=ppo_config.gamma, gae_lambda=ppo_config.gae_lambda,
-                learning_rate=ppo_config.learning_rate, n_steps=ppo_config.n_steps, batch_size=ppo_config.batch_size,
-                n_epochs=ppo_config.n_epochs, clip_range=ppo_config.clip_range, ent_coef=ppo_config.ent_coef,
-                max_grad_norm=ppo_config.max_grad_norm, seed=seed, device="cpu", verbose=0,
-                policy_kwargs={"net_arch": list(ppo_config.net_arch), "log_std_init": ppo_config.log_std_init},
-            )
+            model = _new_model(vec, ppo_config, seed)
             if preset_info["init_from"]:
                 warm_start(model, vec, preset_info["init_from"], preset_info["observation_names"])
             done_before = 0

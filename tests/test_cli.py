@@ -94,18 +94,19 @@ def test_a_negative_seed_is_refused_in_one_line(capsys):
 
 @pytest.mark.slow
 def test_a_policy_without_or_with_broken_observation_statistics_is_refused(tmp_path):
-    """Without vecnormalize.pkl a policy walks wrong (0.77 m and 100 % falls instead of 2.56 m): refuse it."""
+    """Without normalize.json a policy walks wrong (0.77 m and 100 % falls instead of 2.56 m): refuse it."""
     import shutil
 
     from exo2d.policies import bundled_dir
 
     folder = tmp_path / "copied"
     shutil.copytree(bundled_dir("walk"), folder)
-    (folder / "vecnormalize.pkl").unlink()
+    (folder / "normalize.json").unlink()
     result = run("evaluate", str(folder), "--episodes", "1", "--seconds", "0.5")
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert "no vecnormalize.pkl beside policy.zip" in result.stderr
-    (folder / "vecnormalize.pkl").write_bytes(b"\x80\x04 not a pickle")
+    assert "no normalize.json beside policy.zip" in result.stderr
+    (folder / "normalize.json").write_text('{"format": "exo2d-observation-statistics", "obs": {"mean": [0, "x"]}}')
     result = run("render", str(folder), "--seconds", "0.5", "--out", str(tmp_path / "x.gif"))
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert "cannot be read as observation statistics" in result.stderr and not (tmp_path / "x.gif").exists()
+    assert "normalize.json: observation statistics with a missing or bad field" in result.stderr
+    assert not (tmp_path / "x.gif").exists()

@@ -220,25 +220,73 @@ def test_evaluation_reports_accuracy_per_class_scores_and_cv(windows, classifier
 
 
 def test_saved_model_reloads_and_predicts_the_same(tmp_path, windows):
-    model = har.train_model(windows, "svm", config=FAST)
-    path = model.save(tmp_path / "model.joblib")
-    loaded = har.HARModel.load(path)
-    np.testing.assert_array_equal(loaded.predict_windows(windows.data), model.predict_windows(windows.data))
-    assert loaded.windows == har.WindowConfig() and loaded.labels == tuple(sorted(har.ACTIVITIES))
-    assert loaded.feature_names == har.FEATURE_NAMES
+    for classifier in har.CLASSIFIERS:
+        model = har.train_model(windows, classifier, config=FAST)
+        path = model.save(tmp_path / f"model-{classifier}.skops")
+        loaded = har.HARModel.load(path)
+        np.testing.assert_array_equal(loaded.predict_windows(windows.data), model.predict_windows(windows.data))
+        assert loaded.windows == har.WindowConfig() and loaded.labels == tuple(sorted(har.ACTIVITIES))
+        assert loaded.feature_names == har.FEATURE_NAMES and loaded.hyperparameters == model.hyperparameters
 
 
 def test_loading_something_that_is_not_a_model_is_refused(tmp_path):
+    import zipfile
+
+    import skops.io
+
+    (tmp_path / "text.skops").write_text("hello")
+    with pytest.raises(Exo2DError, match="an old HAR model, stored as a pickle"):
+        har.HARModel.load(tmp_path / "text.skops")
+    with pytest.raises(Exo2DError, match="not an exo2d HAR model"):
+        har.HARModel.load(tmp_path / "text.skops", trust=True)
+    skops.io.dump({"weights": [1, 2]}, tmp_path / "other.skops")
+    with pytest.raises(Exo2DError, match="not an exo2d HAR model"):
+        har.HARModel.load(tmp_path / "other.skops")
+    with zipfile.ZipFile(tmp_path / "zip.skops", "w") as archive:
+        archive.writestr("schema.json", "{}")
+    with pytest.raises(Exo2DError, match="not an exo2d HAR model"):
+        har.HARModel.load(tmp_path / "zip.skops")
+    with pytest.raises(Exo2DError, match="no such model file"):
+        har.HARModel.load(tmp_path / "missing.skops")
+
+
+class _Payload:
+    """Unpickling this creates the file ``marker``: what a crafted model file could do instead."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+def test_a_crafted_model_file_is_refused_and_its_payload_does_not_run(tmp_path, windows):
+    import joblib
+    import skops.io
+
+    marker = tmp_path / "ran"
+    joblib.dump({"format": "exo2d-har-model", "version": 1, "model": _Payload(marker)}, tmp_path / "old.joblib")
+    with pytest.raises(Exo2DError, match="can run code when loaded"):
+        har.HARModel.load(tmp_path / "old.joblib")
+    assert not marker.exists()
+    # a skops file holding a type skops does not know by default: refused before anything is built
+    model = har.train_model(windows, "svm", config=FAST)
+    payload = {"format": "exo2d-har-model", "estimator": model.estimator, "extra": har.WindowConfig()}
+    skops.io.dump(payload, tmp_path / "strange.skops")
+    with pytest.raises(Exo2DError, match="refused: it holds types exo2d does not trust .*WindowConfig"):
+        har.HARModel.load(tmp_path / "strange.skops")
+
+
+def test_an_old_pickled_model_loads_only_when_trusted(tmp_path, windows):
     import joblib
 
-    (tmp_path / "text.joblib").write_text("hello")
-    with pytest.raises(Exo2DError, match="not an exo2d HAR model"):
-        har.HARModel.load(tmp_path / "text.joblib")
-    joblib.dump({"weights": [1, 2]}, tmp_path / "other.joblib")
-    with pytest.raises(Exo2DError, match="not an exo2d HAR model"):
-        har.HARModel.load(tmp_path / "other.joblib")
-    with pytest.raises(Exo2DError, match="no such model file"):
-        har.HARModel.load(tmp_path / "missing.joblib")
+    model = har.train_model(windows, "rf", config=FAST)
+    joblib.dump({"format": "exo2d-har-model", "version": 1, "model": model}, tmp_path / "old.joblib")
+    with pytest.warns(UserWarning, match="loading a pickle because you trust it"):
+        loaded = har.HARModel.load(tmp_path / "old.joblib", trust=True)
+    np.testing.assert_array_equal(loaded.predict_windows(windows.data[:5]), model.predict_windows(windows.data[:5]))
+    result = run("predict", str(tmp_path / "old.joblib"), str(har.sample_data_dir() / "subject_01.csv"))
+    assert result.returncode == 2 and "--trust" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_predict_gives_one_label_per_window_with_its_time(dataset, windows):
@@ -308,7 +356,7 @@ def test_cli_round_trip(tmp_path):
     result = run("make-data", str(data), "--subjects", "3", "--seconds", "10", "--seed", "2")
     assert result.returncode == 0, result.stderr
     assert len(list(data.glob("*.csv"))) == 3
-    model = tmp_path / "rf.joblib"
+    model = tmp_path / "rf.skops"
     result = run("train", str(data), "--classifier", "rf", "--split", "subject", "--out", str(model),
                  "--report", str(tmp_path / "report"))
     assert result.returncode == 0, result.stderr
@@ -328,11 +376,11 @@ def test_cli_round_trip(tmp_path):
 
 def test_cli_errors_are_one_line(tmp_path):
     path = write_csv(tmp_path / "short.csv", rows_of(50))
-    result = run("train", str(path), "--out", str(tmp_path / "m.joblib"))
+    result = run("train", str(path), "--out", str(tmp_path / "m.skops"))
     assert result.returncode == 2
     assert result.stderr.startswith("exo2d: error: ") and "too few samples" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
-    result = run("predict", str(tmp_path / "nothing.joblib"), str(path))
+    result = run("predict", str(tmp_path / "nothing.skops"), str(path))
     assert result.returncode == 2 and "no such model file" in result.stderr
 
 

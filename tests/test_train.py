@@ -37,12 +37,12 @@ def trained(tmp_path_factory):
 def test_training_writes_every_artifact(trained):
     folder, result = trained
     assert result.steps == 2048 and not result.interrupted
-    for name in ("policy.zip", "vecnormalize.pkl", "preset.json", "progress.csv", "learning_curve.png", "training.gif"):
+    for name in ("policy.zip", "normalize.json", "preset.json", "progress.csv", "learning_curve.png", "training.gif"):
         assert (folder / name).is_file() and (folder / name).stat().st_size > 0, name
     checkpoints = sorted((folder / "checkpoints").glob("steps_*"))
     assert [p.name for p in checkpoints] == ["steps_000001024", "steps_000002048"]
     for checkpoint in checkpoints:
-        assert {"policy.zip", "vecnormalize.pkl", "preset.json", "rollout.gif"} <= {p.name for p in checkpoint.iterdir()}
+        assert {"policy.zip", "normalize.json", "preset.json", "rollout.gif"} <= {p.name for p in checkpoint.iterdir()}
     with Image.open(folder / "training.gif") as gif:
         assert gif.n_frames == 2 * 31  # two checkpoints, 1 s rollouts at 30 Hz (if none fell)
     rows = (folder / "progress.csv").read_text().splitlines()
@@ -78,7 +78,7 @@ def test_a_policy_of_another_observation_layout_is_refused(tmp_path, trained):
     folder, _ = trained
     other = tmp_path / "other"
     other.mkdir()
-    for name in ("policy.zip", "vecnormalize.pkl"):
+    for name in ("policy.zip", "normalize.json"):
         (other / name).write_bytes((folder / name).read_bytes())
     info = json.loads((folder / "preset.json").read_text())
     info["observation_names"] = info["observation_names"][:29] + ["activity_walk"] + info["observation_names"][29:]
@@ -95,7 +95,7 @@ def test_a_model_for_another_env_is_refused(tmp_path, trained):
     other.mkdir()
     PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64, device="cpu").save(other / "policy.zip")
     (other / "preset.json").write_text((folder / "preset.json").read_text())
-    with pytest.raises(Exo2DError, match=r"observations of shape \(3,\).*this env has \(34,\)"):
+    with pytest.raises(Exo2DError, match=r"do not fit a policy of 34 observations, 6 actions.*action_net.bias is \(1,\) in the file, \(6,\) here"):
         load_policy(other)
 
 
