@@ -108,6 +108,12 @@ class Recording:
         return len(self.signals)
 
 
+MAX_ABS_VALUE = 1e6
+"""Largest IMU value accepted (m/s^2 or rad/s): larger ones overflow the features' squares."""
+MAX_TIME = 1e9
+"""Largest time accepted (s)."""
+
+
 def _bad_cell(path: str, row: int, column: str, value: str, expected: str) -> Exo2DError:
     shown = "an empty value" if value.strip() == "" else repr(value)
     return Exo2DError(f"{path}: row {row} (line {row + 1}), column {column}: {shown}, expected {expected}")
@@ -124,7 +130,7 @@ def read_csv(path: PathLike, rate_hz: float = 50.0, require_activity: bool = Tru
     """
     path = str(path)
     try:
-        with open(path, newline="") as handle:
+        with open(path, newline="", encoding="utf-8-sig") as handle:  # -sig: Excel's "CSV UTF-8" starts with a BOM
             rows = list(csv.reader(handle))
     except FileNotFoundError:
         raise Exo2DError(f"{path}: no such file") from None
@@ -132,7 +138,13 @@ def read_csv(path: PathLike, rate_hz: float = 50.0, require_activity: bool = Tru
         raise Exo2DError(f"{path}: cannot be read as CSV ({exc})") from None
     if not rows:
         raise Exo2DError(f"{path}: the file is empty, expected a header row with {', '.join(CHANNELS)}")
+    while len(rows) > 1 and not any(cell.strip() for cell in rows[-1]):  # blank lines at the end
+        rows.pop()
     header = [name.strip() for name in rows[0]]
+    for i, name in enumerate(header):
+        if name and name in header[:i]:
+            raise Exo2DError(f"{path}: column {name!r} appears twice in the header (columns {header.index(name) + 1} "
+                             f"and {i + 1}); expected each column once")
     required = list(CHANNELS) + (["activity"] if require_activity else [])
     missing = [name for name in required if name not in header]
     if missing:
@@ -151,7 +163,8 @@ def read_csv(path: PathLike, rate_hz: float = 50.0, require_activity: bool = Tru
             values = np.array(text, dtype=np.float64)
         except ValueError:
             values = None
-        if values is not None and np.isfinite(values).all():
+        limit = MAX_TIME if name == "time" else MAX_ABS_VALUE
+        if values is not None and np.isfinite(values).all() and np.abs(values).max() <= limit:
             return values
         for number, cell in enumerate(text, start=1):  # find the first bad cell
             try:
@@ -160,6 +173,9 @@ def read_csv(path: PathLike, rate_hz: float = 50.0, require_activity: bool = Tru
                 raise _bad_cell(path, number, name, cell, "a number") from None
             if not math.isfinite(value):
                 raise _bad_cell(path, number, name, cell, "a finite number")
+            if abs(value) > limit:
+                raise _bad_cell(path, number, name, cell, f"a number within +-{limit:g}"
+                                + ("" if name == "time" else " (m/s^2 or rad/s)"))
         raise AssertionError("unreachable")
 
     signals = np.column_stack([numeric(name) for name in CHANNELS])
@@ -177,6 +193,12 @@ def read_csv(path: PathLike, rate_hz: float = 50.0, require_activity: bool = Tru
     else:
         subjects = np.full(len(body), Path(path).stem, dtype=object)
     times = numeric("time") if "time" in header else np.arange(len(body)) / rate_hz
+    same_subject = subjects[1:] == subjects[:-1]
+    backwards = np.flatnonzero(same_subject & (np.diff(times) <= 0))
+    if len(backwards):
+        row = int(backwards[0]) + 2
+        raise _bad_cell(path, row, "time", columns["time"][row - 1],
+                        f"a time after the previous row's {columns['time'][row - 2].strip()} (times must increase)")
     return Recording(path, signals, subjects, times, activities)
 
 
@@ -196,7 +218,7 @@ def find_csv_files(paths: Iterable[PathLike]) -> List[Path]:
         if str(given) == SAMPLE and not p.exists():
             p = sample_data_dir()
         if p.is_dir():
-            found = sorted(p.rglob("*.csv"))
+            found = sorted(f for f in p.rglob("*") if f.is_file() and f.suffix.lower() == ".csv")
             if not found:
                 raise Exo2DError(f"{p}: the folder holds no .csv file")
             files += found
@@ -206,6 +228,13 @@ def find_csv_files(paths: Iterable[PathLike]) -> List[Path]:
             raise Exo2DError(f"{p}: no such file or folder")
     if not files:
         raise Exo2DError("no data given: name CSV files or folders of them")
+    seen: Dict[Path, Path] = {}
+    for f in files:
+        key = f.resolve()
+        if key in seen:
+            raise Exo2DError(f"{f}: given twice (also as {seen[key]}); the same windows twice would inflate the "
+                             f"cross-validated accuracy")
+        seen[key] = f
     return files
 
 
@@ -387,6 +416,10 @@ def _fit(estimator, windows: Windows, index: np.ndarray, split: str, config: Cla
     from sklearn.model_selection import GridSearchCV
 
     X, y, groups = windows.features[index], windows.labels[index], windows.subjects[index]
+    kinds = sorted(set(y.tolist()))
+    if len(kinds) < 2:
+        raise Exo2DError(f"a classifier needs windows of at least two activities to learn from; the training data "
+                         f"has only {', '.join(map(repr, kinds)) or 'none'}")
     if isinstance(estimator, GridSearchCV):
         estimator.cv = _cv(split, y, groups, config.cv_folds, seed=0)
         estimator.fit(X, y, **({"groups": groups} if split == "subject" else {}))

@@ -222,6 +222,9 @@ def make_dataset(out_dir: Union[str, os.PathLike], subjects: int = 6, seed: int 
         raise Exo2DError(f"subjects must be a whole number >= 1, got {subjects!r}")
     if not (seconds > 0 and rate_hz > 0):
         raise Exo2DError(f"seconds and rate_hz must be > 0, got {seconds!r} and {rate_hz!r}")
+    if int(round(seconds * rate_hz)) < 2:
+        raise Exo2DError(f"seconds = {seconds!r} at {rate_hz:g} Hz gives {int(round(seconds * rate_hz))} samples an "
+                         f"activity; expected at least 2 (a window of the HAR paper needs 128: 2.56 s)")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -230,19 +233,29 @@ def make_dataset(out_dir: Union[str, os.PathLike], subjects: int = 6, seed: int 
         subject = make_subject(index, rng)
         path = out / f"subject_{index:02d}.csv"
         tmp = path.with_name(f".{path.name}.tmp")
-        with open(tmp, "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["time", "subject", "activity", *CHANNELS])
-            offset = 0.0
-            for k, activity in enumerate(activities):
-                data = synthesize(activity, subject, seconds, rate_hz, seed=int(rng.integers(2**31)))
-                times = offset + np.arange(len(data)) / rate_hz
-                for time, row in zip(times, data):
-                    writer.writerow([f"{time:.3f}", subject.name, activity, *(f"{v:.4f}" for v in row)])
-                offset = times[-1] + 1.0 / rate_hz
-        os.replace(tmp, path)
+        try:
+            _write_subject(tmp, subject, activities, seconds, rate_hz, rng)
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
         paths.append(path)
     return paths
+
+
+def _write_subject(tmp: Path, subject: "Subject", activities: Sequence[str], seconds: float, rate_hz: float,
+                   rng: np.random.Generator) -> None:
+    """One subject's recordings of ``activities``, back to back, as a CSV at ``tmp``."""
+    with open(tmp, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time", "subject", "activity", *CHANNELS])
+        offset = 0.0
+        for activity in activities:
+            data = synthesize(activity, subject, seconds, rate_hz, seed=int(rng.integers(2**31)))
+            times = offset + np.arange(len(data)) / rate_hz
+            for time, row in zip(times, data):
+                writer.writerow([f"{time:.3f}", subject.name, activity, *(f"{v:.4f}" for v in row)])
+            offset = times[-1] + 1.0 / rate_hz
 
 
 DEFAULT_SCHEDULE: Tuple[Tuple[str, float], ...] = (

@@ -392,3 +392,59 @@ def test_the_shipped_schedule_is_what_make_schedule_writes(tmp_path):
 
     shipped = Path(exo2d.__file__).resolve().parent / "data" / "har_schedule.csv"
     assert make_schedule(tmp_path / "s.csv").read_bytes() == shipped.read_bytes()
+
+
+# -- faults in the files a student brings ---------------------------------------------------------------
+
+
+def test_an_excel_csv_with_a_byte_order_mark_keeps_its_first_column(tmp_path):
+    path = write_csv(tmp_path / "excel.csv", rows_of(10, start=5000))
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())  # Excel's "CSV UTF-8"
+    recording = har.read_csv(path)
+    assert recording.times[0] == pytest.approx(100.0)  # the time column, not a numbering from 0
+
+
+def test_a_blank_last_line_is_not_a_row(tmp_path):
+    path = write_csv(tmp_path / "blank.csv", rows_of(10))
+    path.write_text(path.read_text() + "\n\n")
+    assert len(har.read_csv(path)) == 10
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda rows: rows[3].__setitem__(4, "1e160"), r"row 4 \(line 5\), column acc_y: '1e160', expected a number within \+-1e\+06"),
+    (lambda rows: rows[6].__setitem__(0, rows[5][0]), r"row 7 \(line 8\), column time: '0.10', expected a time after the previous row's 0.10"),
+    (lambda rows: rows.reverse(), r"row 2 \(line 3\), column time: .* \(times must increase\)"),
+])
+def test_bad_values_are_named_by_file_row_and_column(tmp_path, change, message):
+    rows = rows_of(10)
+    change(rows)
+    with pytest.raises(Exo2DError, match=message):
+        har.read_csv(write_csv(tmp_path / "bad.csv", rows))
+
+
+def test_a_column_twice_in_the_header_is_refused(tmp_path):
+    header = ("time", "subject", "activity", *har.CHANNELS, "acc_x")
+    path = write_csv(tmp_path / "twice.csv", [row + ["9"] for row in rows_of(10)], header=header)
+    with pytest.raises(Exo2DError, match=r"column 'acc_x' appears twice in the header \(columns 4 and 10\)"):
+        har.read_csv(path)
+
+
+def test_upper_case_csv_names_are_found_and_a_file_given_twice_is_refused(tmp_path):
+    write_csv(tmp_path / "DATA.CSV", rows_of(10))
+    assert [p.name for p in har.find_csv_files([tmp_path])] == ["DATA.CSV"]
+    with pytest.raises(Exo2DError, match="given twice"):
+        har.find_csv_files([tmp_path / "DATA.CSV", tmp_path])
+
+
+def test_make_data_too_short_to_hold_samples_is_refused_and_leaves_nothing(tmp_path):
+    with pytest.raises(Exo2DError, match="gives 0 samples an activity; expected at least 2"):
+        make_dataset(tmp_path / "short", subjects=1, seconds=0.01)
+    assert not (tmp_path / "short").exists()  # refused before anything was written
+
+
+def test_training_on_one_activity_says_so(tmp_path):
+    make_dataset(tmp_path, subjects=2, seconds=6.0, activities=("walking",))
+    windows = har.segment(har.load_recordings([tmp_path]))
+    for classifier in har.CLASSIFIERS:
+        with pytest.raises(Exo2DError, match="at least two activities.*only 'walking'"):
+            har.train_model(windows, classifier, config=FAST)
