@@ -38,6 +38,10 @@ from .chipmunk import BodyReader, ContactReader, float_setter
 from .errors import Exo2DError
 
 LEGS = ("left", "right")
+PERSON_HEIGHT_M = (0.8, 2.4)
+"""Heights ``BodyConfig.for_person`` accepts (m): a child to the tallest adults."""
+PERSON_MASS_KG = (10.0, 250.0)
+"""Body masses ``BodyConfig.for_person`` accepts (kg)."""
 """Leg names, in the action's order."""
 JOINTS = ("hip", "knee", "ankle")
 """Joint names per leg, in the action's order (the paper calls the ankle torque ``foot``)."""
@@ -145,9 +149,10 @@ class BodyConfig:
         ``policy.env_config.body``, to scale the body it was trained in).
         ``overrides`` set any field afterwards.
         """
-        for name, value in (("height_m", height_m), ("mass_kg", mass_kg)):
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise Exo2DError(f"{name} must be a number > 0, got {value!r}")
+        for name, value, low, high in (("height_m", height_m, *PERSON_HEIGHT_M), ("mass_kg", mass_kg, *PERSON_MASS_KG)):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                               and low <= value <= high):
+                raise Exo2DError(f"{name} must be a person's, {low:g} to {high:g}, got {value!r}")
         base = base if base is not None else cls()
         k_length, k_mass = height_m / DEFAULT_HEIGHT_M, mass_kg / DEFAULT_MASS_KG
         lengths = ("thigh_length", "shank_length", "hip_spacing", "pelvis_width", "pelvis_height", "ankle_height",

@@ -61,7 +61,7 @@ _positive_int = _whole_number(1)
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from .presets import get_preset
-    from .train import train
+    from .train import check_out_folder, train
 
     preset = get_preset(args.preset)
     out = args.out or f"runs/{preset.name}"
@@ -74,6 +74,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         body = BodyConfig.for_person(args.height or DEFAULT_HEIGHT_M, args.mass or DEFAULT_MASS_KG,
                                      base=preset.env_config().body)
         what += f" a {body.thigh_length + body.shank_length:.2f} m leg, {body.total_mass:.1f} kg body:"
+    check_out_folder(out, args.resume)  # before announcing the run
     print(f"{what} preset {preset.name!r} for {steps:,} steps into {out} (Ctrl-C saves and stops)")
     result = train(preset, out, steps=steps, seed=args.seed, n_envs=args.n_envs, resume=args.resume,
                    progress_bar=not args.no_progress, body=body, init_from=args.init_from)
@@ -275,7 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Train a PPO policy with a preset; Ctrl-C saves and stops, --resume continues.")
     train.add_argument("--preset", default="walk", help="case-report, walk, quick, har-walk or terrains (default: walk)")
     train.add_argument("--steps", type=_positive_int, help="env steps in all (default: the preset's budget)")
-    train.add_argument("--seed", type=_seed, default=0)
+    train.add_argument("--seed", type=_seed, help="seed of the run (default: 0; a resumed run keeps its own)")
     train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's; the minibatch shrinks to the rollout if it must)")
     train.add_argument("--out", metavar="DIR", help="training folder (default: runs/PRESET)")
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")

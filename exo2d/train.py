@@ -264,7 +264,19 @@ def _new_model(vec: Any, ppo_config: PPOConfig, seed: int) -> Any:
     )
 
 
-def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optional[int] = None, seed: int = 0,
+def check_out_folder(folder: Union[str, os.PathLike], resume: bool = False) -> None:
+    """Refuse, before any work, a folder that already holds a run (without ``resume``) or holds none (with it)."""
+    folder = Path(folder)
+    if resume and not (folder / MODEL_FILE).is_file():
+        raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE})")
+    if not resume and (folder / MODEL_FILE).exists():
+        raise Exo2DError(f"{folder} already holds a trained policy: use --resume to continue it, or another --out")
+    if not resume and (folder / "progress.csv").exists():
+        raise Exo2DError(f"{folder} holds another run's progress.csv: use --resume to continue it, or another --out")
+
+
+def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optional[int] = None,
+          seed: Optional[int] = None,
           n_envs: Optional[int] = None, resume: bool = False, progress_bar: bool = True,
           gif_seconds: float = 6.0, checkpoints: Optional[int] = None, init_from: Optional[str] = None,
           body: Optional[BodyConfig] = None) -> TrainResult:
@@ -275,9 +287,11 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     ``init_from``) starts from that policy's weights instead of random ones.
     ``body`` trains another body (e.g. ``BodyConfig.for_person(1.50, 50)``), with
     the reward's knee and foot targets moved to its legs (``RewardConfig.for_legs``).
+    ``seed`` defaults to 0; a resumed run keeps its own seed, envs and body.
     """
     preset = get_preset(preset) if isinstance(preset, str) else preset
     folder = Path(out)
+    check_out_folder(folder, resume)
     total = int(steps if steps is not None else preset.total_timesteps)
     if total < 1:
         raise Exo2DError(f"steps must be >= 1, got {total}")
@@ -291,16 +305,19 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     if resume:
         if body is not None:
             raise Exo2DError("a resumed run keeps the body it was trained with: leave out the body (--height, --mass)")
-        if not (folder / MODEL_FILE).is_file():
-            raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE})")
         info = json.loads((folder / PRESET_FILE).read_text())
         if info["preset"] != preset.name:
             raise Exo2DError(f"{folder} was trained with preset {info['preset']!r}, not {preset.name!r}")
+        if seed is not None and seed != info["seed"]:
+            raise Exo2DError(f"{folder} was trained with seed {info['seed']}: a resumed run keeps it (leave out --seed)")
+        if n_envs is not None and n_envs != info["ppo"]["n_envs"]:
+            raise Exo2DError(f"{folder} was trained with {info['ppo']['n_envs']} envs: a resumed run keeps them "
+                             f"(leave out --n-envs)")
         env_config = env_config_from_dict(info["env"])
         ppo_config = PPOConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in info["ppo"].items()})
         seed = info["seed"]
-    elif (folder / MODEL_FILE).exists():
-        raise Exo2DError(f"{folder} already holds a trained policy: use --resume to continue it, or another --out")
+    else:
+        seed = 0 if seed is None else seed
     folder.mkdir(parents=True, exist_ok=True)
     preset_info = {
         "preset": preset.name,

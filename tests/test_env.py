@@ -381,6 +381,10 @@ def test_a_body_for_another_person_scales_lengths_and_masses_not_motors():
     assert BodyConfig.for_person(1.5, 50, max_knee_torque=100.0).max_knee_torque == 100.0
     with pytest.raises(ValueError, match="height_m"):
         BodyConfig.for_person(0, 50)
+    with pytest.raises(ValueError, match="height_m must be a person's, 0.8 to 2.4, got 100"):
+        BodyConfig.for_person(100, 50)  # a 49 m leg
+    with pytest.raises(ValueError, match="mass_kg must be a person's, 10 to 250, got 1000000000"):
+        BodyConfig.for_person(1.7, 1e9)
     on_one_axis = BodyConfig.for_person(1.63 / 2, 65 / 2, base=BodyConfig(hips_on_one_axis=True))
     assert on_one_axis.hips_on_one_axis and on_one_axis.thigh_length == pytest.approx(0.2)
 

@@ -72,6 +72,17 @@ def test_resume_continues_the_step_count(tmp_path):
     assert steps == [512, 1024, 1536, 2048]
     with pytest.raises(Exo2DError, match="already trained 2,048 steps"):
         train(tiny(), folder, steps=2048, resume=True, progress_bar=False)
+    with pytest.raises(Exo2DError, match="trained with seed 1: a resumed run keeps it"):
+        train(tiny(), folder, steps=4096, resume=True, seed=2, progress_bar=False)
+    with pytest.raises(Exo2DError, match="trained with 2 envs: a resumed run keeps them"):
+        train(tiny(), folder, steps=4096, resume=True, n_envs=4, progress_bar=False)
+    # a folder another run left its progress in, without a policy: never mixed with a new run
+    (folder / "policy.zip").unlink()
+    with pytest.raises(Exo2DError, match="holds another run's progress.csv"):
+        train(tiny(), folder, steps=1024, progress_bar=False)
+    # the CLI refuses before it announces anything
+    cli = run_cli("train", "--preset", "case-report", "--out", str(tmp_path / "run"), "--steps", "512")
+    assert cli.returncode == 2 and cli.stdout == "" and "progress.csv" in cli.stderr
 
 
 def test_a_policy_of_another_observation_layout_is_refused(tmp_path, trained):
