@@ -181,9 +181,20 @@ def save_gif(frames: Frames, path: Union[str, os.PathLike], fps: float = 30.0) -
     images: List[Image.Image] = [
         Image.fromarray(np.asarray(frame)).quantize(palette=palette, dither=Image.Dither.NONE) for frame in frames
     ]
-    duration = int(round(1000.0 / fps))
+    durations = gif_durations_ms(len(images), fps)
     return _write_atomically(path, lambda tmp: images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                                                              duration=duration, loop=0, optimize=False))
+                                                              duration=durations, loop=0, optimize=False))
+
+
+def gif_durations_ms(n: int, fps: float) -> List[int]:
+    """Frame durations (ms) whose running total keeps to ``fps``, in the GIF format's 10 ms steps.
+
+    A GIF stores each frame's duration in hundredths of a second, so at 30 frames/s
+    every frame would play 30 ms instead of 33.3 (11 % fast); mixing 30 and 40 ms
+    frames keeps the clock: after frame k, the total is k / fps rounded to 10 ms.
+    """
+    ends = [int(round(100.0 * (k + 1) / fps)) * 10 for k in range(n)]
+    return [max(10, end - start) for start, end in zip([0] + ends[:-1], ends)]
 
 
 def _write_atomically(path: Union[str, os.PathLike], write) -> Path:

@@ -72,6 +72,18 @@ def test_save_gif_writes_a_gif_that_reads_back(tmp_path):
     assert not list(tmp_path.glob("sub/.*tmp"))  # no temporary file left behind
 
 
+def test_a_30_fps_gif_plays_in_real_time(tmp_path):
+    """A GIF keeps durations in 10 ms steps: 33 ms would play as 30 ms, 11 % fast."""
+    frames = [np.full((20, 20, 3), 8 * i, dtype=np.uint8) for i in range(30)]
+    path = save_gif(frames, tmp_path / "second.gif", fps=30)
+    with Image.open(path) as gif:
+        total = 0
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            total += gif.info["duration"]
+    assert total == 1000  # 30 frames at 30 frames/s: one second
+
+
 @pytest.mark.parametrize(
     "frames, message",
     [
