@@ -156,10 +156,13 @@ class TrainingCallback(BaseCallback):
         self.last_steps = self.num_timesteps
         self.last_checkpoint = (self.num_timesteps // self.every) * self.every
 
-    def _on_step(self) -> bool:
+    def _on_rollout_start(self) -> None:
+        # Between rollouts: the weights have just been updated on the last one (within a rollout they do not change).
         if self.num_timesteps - self.last_checkpoint >= self.every:
             self.last_checkpoint = (self.num_timesteps // self.every) * self.every
             self.checkpoint()
+
+    def _on_step(self) -> bool:
         return not self.stop_requested
 
     def _on_rollout_end(self) -> None:
@@ -357,7 +360,9 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
             start_wall = 0.0
         _write_json(folder / PRESET_FILE, preset_info)
         n_checkpoints = checkpoints if checkpoints is not None else preset.checkpoints
-        every = max(1, total // max(1, n_checkpoints))
+        rollout = ppo_config.n_envs * ppo_config.n_steps
+        total = -(-total // rollout) * rollout  # SB3 trains whole rollouts: say so to its progress bar
+        every = max(rollout, total // max(1, n_checkpoints))  # a checkpoint at most every rollout
         callback = TrainingCallback(folder, every, preset_info, seed, gif_seconds, wall_before=start_wall)
         interrupted = False
         started = time.perf_counter()
@@ -370,7 +375,6 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         interrupted = interrupted or callback.stop_requested
         wall = time.perf_counter() - started
         _save_model(model, vec, folder)
-        rollout = ppo_config.n_envs * ppo_config.n_steps
         if not interrupted and (not callback.checkpoints or model.num_timesteps - callback.checkpoints[-1]["steps"] >= rollout):
             callback.checkpoint()  # the end of training, unless a checkpoint was written within the last rollout
         _write_outputs(folder, callback.checkpoints, preset)

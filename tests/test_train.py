@@ -246,3 +246,14 @@ def test_fewer_envs_than_the_preset_shrink_its_minibatch_to_the_rollout(tmp_path
     ppo = json.loads((result.folder / "preset.json").read_text())["ppo"]
     assert (ppo["n_envs"], ppo["n_steps"], ppo["batch_size"]) == (2, 128, 256)
     assert result.steps == 512
+
+
+def test_checkpoints_fall_between_rollouts_never_twice_in_one(tmp_path):
+    """Asked for 10 checkpoints of a 2-rollout run: one per rollout, each after its update (not 10 copies)."""
+    result = train(tiny(), tmp_path / "run", steps=1000, progress_bar=False, gif_seconds=0.2, checkpoints=10)
+    assert result.steps == 1024  # whole rollouts of 2 x 256
+    assert [c["steps"] for c in result.checkpoints] == [512, 1024]
+    first = load_policy(tmp_path / "run" / "checkpoints" / "steps_000000512")
+    last = load_policy(tmp_path / "run")
+    assert any(not np.array_equal(a.detach().numpy(), b.detach().numpy())
+               for a, b in zip(first.model.policy.parameters(), last.model.policy.parameters()))
