@@ -81,8 +81,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
     state = "interrupted at" if result.interrupted else "trained"
     print(f"{state} {result.steps:,} steps in {result.wall_s:.0f} s; wrote {out}/policy.zip, progress.csv, "
           f"learning_curve.png, training.gif and checkpoints/")
+    if result.checkpoints:  # short deterministic rollouts, not the learning curve's training episodes
+        print("  checkpoints (one deterministic rollout each; the learning curve averages training episodes):")
     for c in result.checkpoints:
-        print(f"  checkpoint {c['steps']:>9,} steps: {c['distance_m']:+6.2f} m  {c['gif']}")
+        end = " (fell)" if c.get("fell") else ""
+        speed = c["distance_m"] / c["seconds"] if c.get("seconds") else float("nan")
+        print(f"  {c['steps']:>9,} steps: {c['distance_m']:+6.2f} m in {c.get('seconds', 0):.1f} s, "
+              f"{speed:+.2f} m/s{end}  {c['gif']}")
     return 130 if result.interrupted else 0
 
 

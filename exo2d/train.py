@@ -110,7 +110,7 @@ def _rollout_frames(policy: TrainedPolicy, seconds: float, seed: int, caption: s
                                     caption=caption.format(distance=info["distance"])))
         if terminated or truncated:
             break
-    return frames, float(info["distance"])
+    return frames, float(info["distance"]), float(info.get("time", 0.0)), bool(info.get("fell", False))
 
 
 def learning_curve(progress_csv: Path, out: Path, title: str = "") -> Path:
@@ -201,10 +201,11 @@ class TrainingCallback(BaseCallback):
         _write_json(folder / PRESET_FILE, self.preset_info)
         policy = TrainedPolicy(self.model, _frozen(normalizer), env_config_from_dict(self.preset_info["env"]),
                                self.preset_info, folder)
-        frames, distance = _rollout_frames(policy, self.gif_seconds, self.seed,
-                                           caption=f"{steps:,} steps   distance {{distance:5.2f}} m")
+        frames, distance, seconds, fell = _rollout_frames(policy, self.gif_seconds, self.seed,
+                                                          caption=f"{steps:,} steps   distance {{distance:5.2f}} m")
         save_gif(frames, folder / "rollout.gif", fps=self.preset_info["control_hz"])
-        record = {"steps": steps, "distance_m": distance, "gif": str(folder / "rollout.gif"), "frames": frames}
+        record = {"steps": steps, "distance_m": distance, "seconds": seconds, "fell": fell,
+                  "gif": str(folder / "rollout.gif"), "frames": frames}
         self.checkpoints.append(record)
         return record
 
