@@ -315,7 +315,10 @@ class Exo2DEnv(gym.Env):
     ``fall_tilt_deg`` (``info["fell"]``), or when the physics blows up
     (``info["physics_blowup"]``; the last finite observation is returned).
     With ``flight_limit_s`` set, also terminated when both feet have been off
-    the ground that long (``info["flight"]``). Truncated after
+    the ground that long (``info["flight"]``); with ``min_speed_mps`` set, when
+    the pelvis falls behind a line that leaves x = 0 at ``min_speed_grace_s``
+    and moves at that speed, rising to ``min_speed_final_mps`` over
+    ``min_speed_ramp_s`` if set (``info["too_slow"]``). Truncated after
     ``max_episode_seconds`` (20 s).
 
     ## Info

@@ -613,3 +613,31 @@ def test_servo_feedforward_tracks_the_moving_reference_more_closely():
             assert not terminated
         errors[feedforward] = np.mean(error, axis=0)
     assert errors[True][4] < 0.5 * errors[False][4]  # the right knee
+
+
+def test_the_minimum_speed_line_can_speed_up():
+    """min_speed_final_mps: the line leaves x = 0 at the grace time and speeds up to the final speed."""
+    from exo2d.env import EnvConfig, Exo2DEnv
+
+    ramped = EnvConfig(min_speed_mps=0.5, min_speed_grace_s=1.0, min_speed_final_mps=1.0, min_speed_ramp_s=2.0,
+                       fall_height=-5.0, fall_tilt_deg=179.0)
+    env = Exo2DEnv(config=ramped)
+    env.reset(seed=0)
+    speeds = []
+    for _ in range(150):
+        env.step(np.zeros(6))
+        speeds.append(env._line_speed())
+    times = np.arange(1, 151) / 30
+    np.testing.assert_allclose(speeds, 0.5 + 0.5 * np.clip((times - 1.0) / 2.0, 0, 1), atol=1e-9)
+    # the line's position is the integral of that speed: a walker standing still is caught once it passes x = 0
+    env = Exo2DEnv(config=ramped)
+    env.reset(seed=0)
+    for step in range(300):
+        _, _, terminated, _, info = env.step(np.zeros(6))
+        if terminated:
+            break
+    assert info["too_slow"] and 1.0 <= info["time"] <= 1.2
+    with pytest.raises(ValueError, match="min_speed_final_mps must be a number >= min_speed_mps"):
+        EnvConfig(min_speed_mps=0.5, min_speed_final_mps=0.4)
+    with pytest.raises(ValueError, match="min_speed_final_mps needs min_speed_mps"):
+        EnvConfig(min_speed_final_mps=0.4)
