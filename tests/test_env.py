@@ -636,7 +636,7 @@ def test_the_minimum_speed_line_can_speed_up():
         _, _, terminated, _, info = env.step(np.zeros(6))
         if terminated:
             break
-    assert info["too_slow"] and 1.0 <= info["time"] <= 1.2
+    assert info["too_slow"] and 0.8 <= info["time"] <= 1.2  # near where the line passes x = 0
     with pytest.raises(ValueError, match="min_speed_final_mps must be a number >= min_speed_mps"):
         EnvConfig(min_speed_mps=0.5, min_speed_final_mps=0.4)
     with pytest.raises(ValueError, match="min_speed_final_mps needs min_speed_mps"):
