@@ -150,6 +150,15 @@ def stream(model: Any, recording: Any, config: StreamConfig = StreamConfig()) ->
     return out
 
 
+def changes(recording: Any) -> List[Dict[str, Any]]:
+    """Every change of activity in ``recording`` (within one subject): its time, subject, from and to."""
+    activities = np.asarray(recording.activities, dtype=object)
+    same_subject = recording.subjects[1:] == recording.subjects[:-1]
+    return [{"time_s": float(recording.times[i]), "subject": str(recording.subjects[i]),
+             "from": str(activities[i - 1]), "to": str(activities[i])}
+            for i in (np.flatnonzero((activities[1:] != activities[:-1]) & same_subject) + 1).tolist()]
+
+
 def delays(labels: Sequence[StreamedLabel], recording: Any, hold_s: float = 1.0) -> List[Optional[float]]:
     """The label delay (s) of every activity change in ``recording`` (None: missed), as defined above."""
     activities = np.asarray(recording.activities, dtype=object)
@@ -234,6 +243,7 @@ def evaluate_streaming(recordings: Sequence[Any], window: int = 64, classifier: 
     offline_right = offline_total = 0
     labels_all: List[StreamedLabel] = []
     found: List[Optional[float]] = []
+    described: List[Dict[str, Any]] = []
     seconds = 0.0
     for train_recordings, test_recordings in plan:
         model = har.train_model(har.segment(train_recordings, cfg), classifier, split="subject",
@@ -247,6 +257,7 @@ def evaluate_streaming(recordings: Sequence[Any], window: int = 64, classifier: 
             seconds += time.perf_counter() - start
             labels_all += streamed
             found += delays(streamed, recording, config.hold_s)
+            described += changes(recording)
     pure = [label for label in labels_all if label.pure]
     return {
         "window": int(window),
@@ -260,5 +271,6 @@ def evaluate_streaming(recordings: Sequence[Any], window: int = 64, classifier: 
         "missed": sum(d is None for d in found),
         "median_delay_s": _median_delay(found),
         "delays_s": found,
+        "changes": [{**change, "delay_s": delay} for change, delay in zip(described, found)],
         "ms_per_label": seconds / len(labels_all) * 1e3,
     }

@@ -132,3 +132,11 @@ def test_har_sweep_cli_prints_the_delay_column(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "exo2d", "har", "sweep", str(tmp_path), "--votes", "0"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "votes" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_each_change_is_listed_with_its_delay(sample):
+    result = har_stream.evaluate_streaming(sample, window=32, classifier="rf", folds=4, classifier_config=FAST)
+    assert len(result["changes"]) == result["transitions"] == 16
+    assert [c["delay_s"] for c in result["changes"]] == result["delays_s"]
+    first = result["changes"][0]
+    assert set(first) == {"time_s", "subject", "from", "to", "delay_s"} and first["from"] != first["to"]
