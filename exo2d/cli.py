@@ -410,7 +410,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         if args.command is None:
             parser.print_help()
             return 0
-        return args.func(args)
+        from . import interrupt
+
+        with interrupt.handled():
+            return args.func(args)
     except KeyboardInterrupt:
         print("exo2d: interrupted", file=sys.stderr)
         return 130

@@ -30,6 +30,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import interrupt
 from .activity import ActivityConfig
 from .errors import Exo2DError
 from .gait import gait_stats, symmetry_measures
@@ -129,6 +130,7 @@ def _run(controller: Controller, activity: str, seconds: float, seed: int, recor
     infos = []
     done = False
     while not done:
+        interrupt.check()  # a Ctrl-C that landed where Python drops exceptions
         obs, _, terminated, truncated, info = env.step(controller.policy(obs))
         infos.append(info)
         done = terminated or truncated

@@ -21,6 +21,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import gymnasium as gym
 import numpy as np
 
+from . import interrupt
 from .activity import activity_of_label
 from .errors import Exo2DError
 
@@ -220,6 +221,7 @@ def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "
             frames.append(env.render())
         done = False
         while not done:
+            interrupt.check()  # a Ctrl-C that landed where Python drops exceptions
             obs, _, terminated, truncated, info = env.step(policy(obs))
             done = terminated or truncated or info["time"] >= length - 1e-9
             steps += 1

@@ -9,6 +9,7 @@ from typing import Any, Callable, Dict, List, Optional, Union
 
 import numpy as np
 
+from . import interrupt
 from .env import EnvConfig, Exo2DEnv
 from .errors import Exo2DError
 
@@ -76,6 +77,7 @@ def run_episode(env: Exo2DEnv, policy: Policy, seed: Optional[int] = None, secon
         episode.frames.append(env.render())
     max_steps = None if seconds is None else int(round(seconds * env.config.control_hz))
     while max_steps is None or len(episode.rewards) < max_steps:
+        interrupt.check()  # a Ctrl-C that landed where Python drops exceptions
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         episode.rewards.append(reward)
         episode.infos.append(info)

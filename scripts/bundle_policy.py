@@ -6,7 +6,7 @@ Run from the repository root after training, e.g.::
     python scripts/bundle_policy.py runs/walk walk
     python scripts/bundle_policy.py - walk --refresh     # re-measure a bundle after the gait measures change
 
-The bundle holds policy.zip, vecnormalize.pkl and preset.json (the env and PPO settings), and
+The bundle holds policy.zip, normalize.json and preset.json (the env and PPO settings), and
 evaluation.json: what ``exo2d evaluate`` measured on it (5 episodes, seed 0).
 """
 

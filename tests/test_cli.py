@@ -4,6 +4,8 @@ import json
 import subprocess
 import sys
 
+import numpy as np
+
 import pytest
 from PIL import Image
 
@@ -110,3 +112,29 @@ def test_a_policy_without_or_with_broken_observation_statistics_is_refused(tmp_p
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "normalize.json: observation statistics with a missing or bad field" in result.stderr
     assert not (tmp_path / "x.gif").exists()
+
+
+def test_a_ctrl_c_that_python_dropped_still_stops_an_episode_loop():
+    """While the CLI runs a command, Ctrl-C also sets a flag the episode loops check every step."""
+    import signal as signals
+
+    from exo2d import interrupt
+    from exo2d.env import Exo2DEnv
+    from exo2d.rollout import run_episode
+
+    calls = []
+
+    def policy(obs):
+        calls.append(1)
+        if len(calls) == 3:  # Ctrl-C arrives, and the KeyboardInterrupt is lost (as in a finaliser)
+            try:
+                signals.raise_signal(signals.SIGINT)
+            except KeyboardInterrupt:
+                pass
+        return np.zeros(6)
+
+    with interrupt.handled():
+        with pytest.raises(KeyboardInterrupt):
+            run_episode(Exo2DEnv(), policy, seed=0, seconds=5.0)
+    assert len(calls) == 3  # stopped at the next step, not after 150
+    run_episode(Exo2DEnv(), lambda obs: np.zeros(6), seed=0, seconds=0.2)  # outside: the flag is gone
