@@ -178,6 +178,11 @@ WALK_CHANGES: Tuple[Change, ...] = (
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
            "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
+    Change("the reference swing dorsiflexes the ankle 12 degrees (GaitConfig.swing_ankle_deg), lifting the toes "
+           "through mid-swing as the ankle does in normal walking after push-off",
+           "without it (the learning benchmark, seeds 0-2 of walk and quick) a first 10 m walk came at 250k-480k "
+           "steps and walk seed 1 walked at 0.82 m/s; with it at 180k-250k steps, every seed at 1.09-1.29 m/s. "
+           "The slip at lift-off stays (12-15 cm a step on three of the six)"),
 )
 
 WALK_ENV: Dict[str, Any] = {
@@ -189,7 +194,7 @@ WALK_ENV: Dict[str, Any] = {
     "residual_range_rad": 0.25,
     "alternate_legs": False,
     "switch_rule": "clock",
-    "gait": {"clock_hz": 0.9, "slip_weight": 20.0},
+    "gait": {"clock_hz": 0.9, "slip_weight": 20.0, "swing_ankle_deg": 12.0},
     "body": {"hips_on_one_axis": True},
     "mirror_phase": True,
 }
