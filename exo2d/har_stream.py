@@ -161,17 +161,13 @@ def changes(recording: Any) -> List[Dict[str, Any]]:
 
 def delays(labels: Sequence[StreamedLabel], recording: Any, hold_s: float = 1.0) -> List[Optional[float]]:
     """The label delay (s) of every activity change in ``recording`` (None: missed), as defined above."""
-    activities = np.asarray(recording.activities, dtype=object)
-    times = np.asarray(recording.times, dtype=np.float64)
-    same_subject = recording.subjects[1:] == recording.subjects[:-1]
-    changes = np.flatnonzero((activities[1:] != activities[:-1]) & same_subject) + 1
+    found_changes = changes(recording)
     label_times = np.array([label.time_s for label in labels])
     said = [label.label for label in labels]
     result: List[Optional[float]] = []
-    for k, index in enumerate(changes.tolist()):
-        t_change, new = float(times[index]), str(activities[index])
-        later = changes[k + 1] if k + 1 < len(changes) else None
-        t_next = float(times[later]) if later is not None else float(times[-1])
+    for k, change in enumerate(found_changes):
+        t_change, new = change["time_s"], change["to"]
+        t_next = found_changes[k + 1]["time_s"] if k + 1 < len(found_changes) else float(recording.times[-1])
         found = None
         for i in np.flatnonzero((label_times >= t_change) & (label_times < t_next)).tolist():
             if said[i] != new:
@@ -185,6 +181,11 @@ def delays(labels: Sequence[StreamedLabel], recording: Any, hold_s: float = 1.0)
     return result
 
 
+def _accuracy(labels: Sequence[StreamedLabel]) -> float:
+    """Fraction of ``labels`` that tell the true activity (nan for none)."""
+    return float(np.mean([label.label == label.true for label in labels])) if labels else float("nan")
+
+
 def measures(labels: Sequence[StreamedLabel], recording: Any, config: StreamConfig = StreamConfig()) -> Dict[str, Any]:
     """Delays and accuracies of one streamed recording (see the module docstring)."""
     found = delays(labels, recording, config.hold_s)
@@ -194,8 +195,8 @@ def measures(labels: Sequence[StreamedLabel], recording: Any, config: StreamConf
         "delays_s": found,
         "missed": sum(d is None for d in found),
         "median_delay_s": _median_delay(found),
-        "accuracy": float(np.mean([l.label == l.true for l in pure])) if pure else float("nan"),
-        "accuracy_all": float(np.mean([l.label == l.true for l in labels])),
+        "accuracy": _accuracy(pure),
+        "accuracy_all": _accuracy(labels),
         "labels": len(labels),
     }
 
@@ -265,8 +266,8 @@ def evaluate_streaming(recordings: Sequence[Any], window: int = 64, classifier: 
         "hop_s": config.hop_samples(rate_hz) / rate_hz,
         "votes": config.votes,
         "offline_accuracy": offline_right / offline_total,
-        "streaming_accuracy": float(np.mean([l.label == l.true for l in pure])),
-        "accuracy_all": float(np.mean([l.label == l.true for l in labels_all])),
+        "streaming_accuracy": _accuracy(pure),
+        "accuracy_all": _accuracy(labels_all),
         "transitions": len(found),
         "missed": sum(d is None for d in found),
         "median_delay_s": _median_delay(found),
