@@ -173,8 +173,12 @@ class ContactReader:
         # dropped: Ctrl-C waits until the readout is done. The mask holds it back in this thread; a
         # signal sent to the process can still be taken by another thread (numpy's or torch's) and
         # raised here, so anything raised inside ``collect`` is kept and raised after.
-        mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C) if _CAN_DEFER_SIGNALS else None
+        # The mask is read before Ctrl-C is blocked: a KeyboardInterrupt raised as the block call
+        # returns would otherwise leave Ctrl-C blocked for good (and in every process started after).
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, ()) if _CAN_DEFER_SIGNALS else None
         try:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C)
             body.each_arbiter(collect)
         finally:
             if mask is not None:
