@@ -3,7 +3,8 @@
 Run: python examples/04_watch_ppo_learn.py [--steps N] [--out-dir DIR]
 
 Shows: PPO with gamma = 1 on the walk preset (see docs/reference/training.md); in a minute it
-learns to stay up and start stepping, in about 6 minutes (`exo2d train --preset walk`) to walk.
+learns to stay up and start stepping; `exo2d train --preset walk` (600k steps, 14-15 minutes on 2 cores
+in the learning benchmark) teaches it to walk.
 Writes the training folder with its learning curve, checkpoint GIFs and the training montage.
 """
 

@@ -15,11 +15,12 @@ progress expected.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Annotated, Dict, Optional, Tuple
 
 from .checks import Names, NonNegative, OneOf, Switch, validate
 from .errors import Exo2DError
+from .shaping import GaitConfig
 
 ACTIVITIES = ("walk", "stairs_up", "stairs_down", "slope", "stand")
 """The env's activities, in the order of the observation's one-hot."""
@@ -99,9 +100,33 @@ class ActivityConfig:
     """An activity change lays its ground this far ahead of the front ankle (m)."""
     emphasis: Tuple[Tuple[str, Emphasis], ...] = field(default_factory=_default_emphasis)
     """(activity, Emphasis) pairs: stability for stairs, speed for walking (HAR paper 2.2)."""
+    gaits: Tuple[Tuple[str, Tuple[Tuple[str, float], ...]], ...] = ()
+    """The reference gait each activity label selects, as an exoskeleton's modes do: (activity, ((GaitConfig
+    field, value), ...)) pairs on top of the env's gait; an activity not named keeps the walking reference.
+    The label picks it (what the controller is told), not the true activity: a wrong label, a wrong mode."""
+    mode_blend_s: NonNegative = 1.0
+    """Seconds over which a newly selected mode's reference replaces the one in use (0: at once)."""
 
     def __post_init__(self) -> None:
         validate(self)
+        gait_fields = {f.name for f in fields(GaitConfig)} - {"clock_hz"}
+        gaits = []
+        for entry in self.gaits:
+            try:
+                activity, changes = entry
+                changes = tuple((str(name), float(value)) for name, value in changes)
+            except (TypeError, ValueError):
+                raise Exo2DError(f"ActivityConfig.gaits: each entry is (activity, ((field, value), ...)), got {entry!r}") from None
+            if activity not in ACTIVITIES:
+                raise Exo2DError(f"ActivityConfig.gaits: unknown activity {activity!r}: expected one of {', '.join(ACTIVITIES)}")
+            unknown = sorted({name for name, _ in changes} - gait_fields)
+            if unknown:
+                raise Exo2DError(f"ActivityConfig.gaits[{activity!r}]: GaitConfig has no field {unknown[0]!r} that a mode "
+                                 f"may set (fields: {', '.join(sorted(gait_fields))})")
+            gaits.append((activity, changes))
+        if len({a for a, _ in gaits}) != len(gaits):
+            raise Exo2DError(f"ActivityConfig.gaits names an activity twice: {[a for a, _ in gaits]}")
+        object.__setattr__(self, "gaits", tuple(gaits))
         names = [name for name, _ in self.emphasis]
         if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
             raise Exo2DError(f"ActivityConfig.emphasis must give one Emphasis for each of {', '.join(ACTIVITIES)}, got {self.emphasis!r}")
@@ -119,3 +144,7 @@ class ActivityConfig:
     def emphasis_of(self, activity: str) -> Emphasis:
         """The ``Emphasis`` of ``activity``."""
         return dict(self.emphasis)[activity]
+
+    def gait_changes_of(self, activity: Optional[str]) -> Tuple[Tuple[str, float], ...]:
+        """The reference-gait changes the label ``activity`` selects (none for an activity not in ``gaits``)."""
+        return dict(self.gaits).get(activity, ()) if activity is not None else ()

@@ -16,17 +16,23 @@ level; the stance ankle pushes the shank forward when the walker is slow. The
 numbers were found by a random hill climb on flat ground (``benchmarks/pd_search.py``,
 whose docstring gives the stages) scored on surviving 10 s and on distance, and
 then frozen: it walks at about 0.35 m/s on flat ground and was never tuned for
-stairs or slopes.
+stairs or slopes. Its stair mode (``PDConfig.modes``) is the one the RL
+policies get, tuned for it: when the activity label says stairs up, the
+reference gait it tracks flexes the hip and knee more (``PDConfig.modes``, found
+by a hill climb on 15 cm stairs from ``exo2d.shaping.STAIRS_UP_GAIT``), blended
+in over ``ActivityConfig.mode_blend_s``. With it the walker gets two stairs up
+before it falls; without it, it stops at the first.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Dict, Sequence
+from typing import Any, Dict, Sequence, Tuple
 
 import numpy as np
 
+from .activity import ActivityConfig
 from .checks import Finite, Positive, validate
 from .errors import Exo2DError
 from .shaping import swing_leg
@@ -58,10 +64,15 @@ class PDConfig:
     """Stance ankle offset per m/s of speed above the target (dorsiflexes, tipping the shank forward, when slow)."""
     stance_ankle_offset: Finite = 0.058
     """Constant stance ankle offset (rad)."""
+    modes: Tuple[Tuple[str, Tuple[Tuple[str, float], ...]], ...] = (
+        ("stairs_up", (("swing_hip_deg", 11.0), ("landing_knee_deg", 52.1), ("swing_knee_deg", 75.0))),)
+    """The reference gait each activity label selects (``ActivityConfig.gaits``): its stairs-up mode, found by
+    ``benchmarks/pd_search.py --stairs-mode --seed 2 --iterations 150`` from ``exo2d.shaping.STAIRS_UP_GAIT``
+    (the RL policies' mode); () for one gait whatever the label."""
 
     def __post_init__(self) -> None:
         validate(self)
-
+        object.__setattr__(self, "modes", ActivityConfig(gaits=self.modes).gaits)  # checked, by name, as the env's
     @classmethod
     def from_vector(cls, p: Sequence[float]) -> "PDConfig":
         """A config from the search's parameter vector (the order of ``vector()``)."""
@@ -84,6 +95,7 @@ def pd_env_options(config: PDConfig = PDConfig()) -> Dict[str, Any]:
         "alternate_legs": False,
         "switch_rule": "clock",
         "gait": {"clock_hz": config.clock_hz},
+        "activity": {"gaits": config.modes},
     }
 
 

@@ -106,9 +106,11 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     terrain = dataclasses.asdict(terrain) if dataclasses.is_dataclass(terrain) else dict(terrain)
     terrain.update(step_rise_m=config.stair_rise_m, step_run_m=config.stair_run_m,
                    slope_deg=-config.slope_deg if activity == "slope_down" else config.slope_deg)
+    modes = values.get("activity", {})  # the controller's gait modes (ActivityConfig.gaits) go with it
+    modes = modes.gaits if isinstance(modes, ActivityConfig) else tuple(dict(modes).get("gaits", ()))
     env = env_config_from_dict({**values, "terrain": terrain, "measure_effort": True, "max_episode_seconds": seconds,
                                 "activity": ActivityConfig(activity=ENV_ACTIVITY.get(activity, activity),
-                                                           in_observation=told)})
+                                                           in_observation=told, gaits=modes)})
     return env.for_evaluation()
 
 
@@ -127,7 +129,8 @@ def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk")
         if policy.env_config.activity.one_hot != told:
             want = "with" if told else "without"
             raise Exo2DError(f"{model}: the '{name}' controller needs a policy trained {want} the activity in its observation")
-        values = {k: v for k, v in env_config_to_dict(policy.env_config).items() if k != "activity"}
+        values = env_config_to_dict(policy.env_config)
+        values["activity"] = {"gaits": values["activity"]["gaits"]}  # the rest of the activity is the comparison's
         controllers.append(Controller(name, policy, values, told=told))
     return controllers
 
@@ -191,6 +194,28 @@ def settle_time(times: np.ndarray, speed: np.ndarray, stability: np.ndarray, cha
     return float(ends[outside[-1] + 1] - change_s)
 
 
+def adaptation_entry(controller: str, settle_times: Sequence[float], falls: int, delays: Sequence[float], episodes: int,
+                     latest_s: float) -> Dict[str, Any]:
+    """One controller's adaptation: the mean and spread of its episodes' settling times (``settle_time``).
+
+    ``settle_times`` has one entry per episode that did not fall (NaN: never settled). Such an
+    episode counts as settling at ``latest_s``, when the final level's window begins (the latest
+    it could) and ``lower_bound`` says so: a controller that stays up always has a time, and only
+    one that fell in every episode has none.
+    """
+    times = [v if math.isfinite(v) else latest_s for v in settle_times]
+    return {
+        "controller": controller,
+        "adaptation_s": float(np.mean(times)) if times else math.nan,
+        "adaptation_std_s": float(np.std(times)) if times else math.nan,
+        "lower_bound": any(not math.isfinite(v) for v in settle_times),
+        "settled": sum(math.isfinite(v) for v in settle_times),
+        "episodes": episodes,
+        "fell": falls,
+        "label_delay_s": float(np.mean(delays)) if delays else math.nan,
+    }
+
+
 def compare(controllers: Optional[List[Controller]] = None, config: CompareConfig = CompareConfig(),
             har_model: Any = None, activities: Sequence[str] = COMPARE_ACTIVITIES,
             progress: Optional[Callable[[str], None]] = None) -> Dict[str, Any]:
@@ -221,16 +246,8 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
             speed = np.array([i["v_forward_mps"] for i in infos])
             stability = np.array([i["stability_cm"] for i in infos])
             values.append(settle_time(times, speed, stability, change_s, config))
-        finite = [v for v in values if math.isfinite(v)]
-        adaptation[controller.name] = {
-            "controller": controller.name,
-            "adaptation_s": float(np.mean(finite)) if finite else math.nan,
-            "adaptation_std_s": float(np.std(finite)) if finite else math.nan,
-            "settled": len(finite),
-            "episodes": config.episodes,
-            "fell": falls,
-            "label_delay_s": float(np.mean(delays)) if delays else math.nan,
-        }
+        adaptation[controller.name] = adaptation_entry(controller.name, values, falls, delays, config.episodes,
+                                                       latest_s=schedule_s - config.final_s - change_s)
         if progress:
             progress(f"{controller.name}: adaptation {adaptation[controller.name]['adaptation_s']:.2f} s")
     rows = []
@@ -291,7 +308,8 @@ def markdown_tables(result: Dict[str, Any]) -> str:
               "| controller | adaptation time (s) | settled | fell | HAR label after the change (s) |", "|---|---|---|---|---|"]
     for a in result["adaptation"]:
         delay = f"{a['label_delay_s']:.2f}" if math.isfinite(a["label_delay_s"]) else "-"
-        lines.append(f"| {a['controller']} | {_cell(a['adaptation_s'], a['adaptation_std_s'])} | "
+        at_least = ">= " if a.get("lower_bound") and math.isfinite(a["adaptation_s"]) else ""
+        lines.append(f"| {a['controller']} | {at_least}{_cell(a['adaptation_s'], a['adaptation_std_s'])} | "
                      f"{a['settled']}/{a['episodes']} | {a['fell']}/{a['episodes']} | {delay} |")
     c = result["config"]
     lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds {c['seed']}-{c['seed'] + c['episodes'] - 1}); "

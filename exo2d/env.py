@@ -303,6 +303,10 @@ class Exo2DEnv(gym.Env):
     stride the observation is mirrored, left and right swapped and the clock
     half a stride on, and the action's halves are swapped);
     ``servo_feedforward``. The ``walk`` training preset uses several of them.
+    With activities (``activity=ActivityConfig(...)``), ``ActivityConfig.gaits``
+    gives the reference gait each activity *label* selects, as an exoskeleton's
+    modes do (a stairs mode: more hip and knee flexion); the label, not the true
+    activity, picks it, so a wrong HAR label means a wrong mode.
 
     ## Arguments
     ``Exo2DEnv(render_mode=None, config=None, **overrides)``: ``config`` is an
@@ -360,6 +364,9 @@ class Exo2DEnv(gym.Env):
         self.biped: Optional[Biped] = None
         self._activity: Optional[str] = None
         self._label: Optional[str] = None
+        self._reference: GaitConfig = config.gait
+        self._blend_from: Optional[GaitConfig] = None
+        self._blend_start = 0.0
         self._measures: Dict[str, float] = {}
         self._last_terms: Dict[str, float] = {}
 
@@ -372,6 +379,35 @@ class Exo2DEnv(gym.Env):
         if not isinstance(gait, GaitConfig) or gait.clock_hz != self.config.gait.clock_hz:
             raise Exo2DError(f"set_reference_gait needs a GaitConfig with clock_hz={self.config.gait.clock_hz}, got {gait!r}")
         self.config = dataclasses.replace(self.config, gait=gait)
+        self._select_reference()
+
+    def _select_reference(self, at_reset: bool = False) -> None:
+        """The reference gait of the current label: the env's gait with the label's mode on top (``ActivityConfig.gaits``).
+
+        A new mode blends in over ``ActivityConfig.mode_blend_s`` from the
+        reference in use (at reset: from the walking one, as the walker starts
+        from standing), so a change of label never makes the targets jump.
+        """
+        changes = self.config.activity.gait_changes_of(self._label)
+        new = dataclasses.replace(self.config.gait, **dict(changes)) if changes else self.config.gait
+        old = self.config.gait if at_reset else self._reference
+        if new != old and self.config.activity.mode_blend_s > 0:
+            self._blend_from, self._blend_start = old, (0.0 if at_reset else self._time)
+        elif at_reset:
+            self._blend_from = None
+        self._reference = new
+
+    def _reference_pose(self, time: float) -> Tuple[float, ...]:
+        """The six reference joint angles at ``time`` (s): the current mode's, blended in from the last one's."""
+        pose = reference_pose(time * self.config.gait.clock_hz, self._reference)
+        if self._blend_from is None:
+            return pose
+        weight = (time - self._blend_start) / self.config.activity.mode_blend_s
+        if weight >= 1.0:
+            return pose
+        old = reference_pose(time * self.config.gait.clock_hz, self._blend_from)
+        weight = max(weight, 0.0)
+        return tuple(o + weight * (n - o) for o, n in zip(old, pose))
 
     # -- Gymnasium API -----------------------------------------------------------------------
 
@@ -395,6 +431,7 @@ class Exo2DEnv(gym.Env):
             terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
         elif options and options.get("activity") is not None:
             raise Exo2DError("reset(options={'activity': ...}) needs an env made with activity=ActivityConfig(activity=...)")
+        self._select_reference(at_reset=True)
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -GRAVITY)
         self.course: Course = terrain.course(self.np_random)
@@ -483,7 +520,7 @@ class Exo2DEnv(gym.Env):
             if emphasis is not None:
                 terms["forward"] *= emphasis.speed
             if c.gait.imitation_weight > 0:
-                reference = reference_pose(self._time * c.gait.clock_hz, c.gait)
+                reference = self._reference_pose(self._time)
                 terms["imitation"] = r_imitation(self._state.joint_angles, reference, c.gait)
             if c.gait.slip_weight > 0:
                 terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
@@ -511,13 +548,12 @@ class Exo2DEnv(gym.Env):
         if c.action_mode == "position":  # the action spans each joint's range
             target = [low + (a + 1.0) * 0.5 * (high - low) for a, (low, high) in zip(action, self._ranges)]
         else:  # residual: around the reference pose of the coming step, within each joint's range
-            phase = (self._time + self._control_dt) * c.gait.clock_hz
-            reference = reference_pose(phase, c.gait)
+            reference = self._reference_pose(self._time + self._control_dt)
             target = [min(max(q + a * c.residual_range_rad, low), high)
                       for q, a, (low, high) in zip(reference, action, self._ranges)]
         errors = [c.servo_gain * (q_target - q) for q_target, q in zip(target, self._state.joint_angles)]
         if c.servo_feedforward and c.action_mode == "residual":  # plus the reference's joint speeds over the step
-            now = reference_pose(self._time * c.gait.clock_hz, c.gait)
+            now = self._reference_pose(self._time)
             errors = [e + (q_next - q_now) / self._control_dt for e, q_next, q_now in zip(errors, reference, now)]
         rates = [min(max(e, -speed), speed) for e, speed in zip(errors, self._max_speeds)]
         self.biped.set_servos(rates, limits)
@@ -798,6 +834,7 @@ class Exo2DEnv(gym.Env):
         if not self.config.activity.enabled:
             raise Exo2DError("set_label() needs an env made with activity=ActivityConfig(activity=...)")
         self._label = activity_of_label(label)
+        self._select_reference()
         if self.biped is not None and self.config.activity.one_hot:
             self._last_obs = self._observation()
 

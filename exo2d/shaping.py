@@ -47,6 +47,11 @@ class GaitConfig:
     """Width of the reference's swing knee bend (fraction of a stride, a Gaussian's sigma)."""
     swing_ankle_deg: NonNegative = 0.0
     """Dorsiflexion (toes up) the reference adds in swing (degrees), peaking just after the knee."""
+    swing_hip_deg: NonNegative = 0.0
+    """Extra hip flexion the reference adds from late swing into early stance (degrees): a stair-climbing step."""
+    landing_knee_deg: NonNegative = 0.0
+    """Knee flexion the reference adds at heel strike, straightening over early stance (degrees): the leg that
+    lands on a higher stair lands bent and lifts the body as it extends."""
     slip_weight: NonNegative = 0.0
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
 
@@ -60,6 +65,15 @@ class GaitConfig:
         return self.clock_hz > 0
 
 
+STAIRS_UP_GAIT: Tuple[Tuple[str, float], ...] = (("swing_hip_deg", 20.0), ("landing_knee_deg", 45.0), ("swing_knee_deg", 75.0))
+"""The stairs-up mode's reference (``ActivityConfig.gaits``): the hip flexed 45 degrees and the knee 51 at landing,
+79 at most in swing (the walking reference: 25, 6 and 63), so the foot clears and lands on a higher tread. People climbing
+stairs flex the hip about 60 and the knee about 90-100 degrees (Riener, Rabuffetti, Frigo 2002, Gait & Posture 15)."""
+
+LANDING_CENTRE, LANDING_WIDTH = -0.02, 0.1
+"""Where (stride phase, 0 = heel strike) and how wide the stair step's extra hip and knee flexion is."""
+
+
 def _bump(p: float, centre: float, width: float) -> float:
     """A smooth bump of height 1 at ``centre`` (cyclic in p), about ``width`` wide."""
     d = (p - centre + 0.5) % 1.0 - 0.5
@@ -69,9 +83,11 @@ def _bump(p: float, centre: float, width: float) -> float:
 def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, float, float]:
     """(hip, knee, ankle) joint angles (rad) of one leg at stride phase ``p`` (0 = heel strike)."""
     p = p % 1.0
-    hip = math.radians(7.5 + 17.5 * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p))))
+    hip = math.radians(7.5 + 17.5 * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
+                       + gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH))
     swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
-    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0)
+    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0
+                         + gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH))
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
     return hip, knee, ankle

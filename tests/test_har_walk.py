@@ -172,6 +172,74 @@ def test_bad_activity_values_are_refused():
         env.set_activity("walk")
 
 
+STAIR_MODE = (("stairs_up", (("swing_hip_deg", 20.0), ("landing_knee_deg", 45.0))),)
+
+
+def test_the_label_selects_the_reference_gait_of_its_mode():
+    from exo2d.shaping import GaitConfig, reference_pose
+
+    gait = GaitConfig(clock_hz=0.9)
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", gaits=STAIR_MODE), gait=gait,
+                                    action_mode="residual", alternate_legs=False, switch_rule="clock"))
+    env.reset(seed=0)
+    walking = reference_pose(0.0, gait)
+    assert reference_pose(0.0, env._reference) == walking
+    env.set_label("stairs_up")  # told stairs: the stair mode, on level ground still
+    stairs = reference_pose(0.0, env._reference)
+    assert stairs[0] > walking[0] + 0.3 and stairs[1] < walking[1] - 0.6  # hip flexed more, knee bent at landing
+    assert env.course.kind == "flat"
+    env.set_activity("stairs_down")  # a mode-less activity: back to the walking reference
+    assert reference_pose(0.0, env._reference) == walking
+    env.reset(seed=0, options={"activity": "stairs_up"})
+    assert reference_pose(0.0, env._reference) == stairs
+
+
+def test_a_new_mode_blends_in_over_its_blend_time():
+    from exo2d.shaping import GaitConfig, reference_pose
+
+    gait = GaitConfig(clock_hz=0.9)
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", gaits=STAIR_MODE, mode_blend_s=1.0),
+                                    gait=gait, action_mode="residual", alternate_legs=False, switch_rule="clock"))
+    env.reset(seed=0, options={"activity": "stairs_up"})  # from standing: the mode comes in from the walking one
+    stairs = env._reference
+    t = 0.3
+    walking_pose, stairs_pose = reference_pose(t * 0.9, gait), reference_pose(t * 0.9, stairs)
+    blended = env._reference_pose(t)
+    assert blended == pytest.approx(tuple(w + 0.3 * (s - w) for w, s in zip(walking_pose, stairs_pose)))
+    assert env._reference_pose(1.0) == reference_pose(0.9, stairs)
+
+
+def test_the_mode_changes_what_the_servos_are_sent():
+    from exo2d.shaping import GaitConfig
+
+    def first_step_angles(label):
+        env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", gaits=STAIR_MODE),
+                                        gait=GaitConfig(clock_hz=0.9), action_mode="residual", alternate_legs=False,
+                                        switch_rule="clock"))
+        env.reset(seed=0)
+        env.set_label(label)
+        for _ in range(3):
+            env.step(np.zeros(6))
+        return np.asarray(env.biped.state().joint_angles)
+
+    assert not np.allclose(first_step_angles("walk"), first_step_angles("stairs_up"), atol=1e-3)
+
+
+def test_gait_modes_are_checked_by_name_and_survive_json():
+    with pytest.raises(ValueError, match="unknown activity 'escalator'"):
+        ActivityConfig(activity="walk", gaits=(("escalator", ()),))
+    with pytest.raises(ValueError, match="no field 'hip_swing'"):
+        ActivityConfig(activity="walk", gaits=(("stairs_up", (("hip_swing", 1.0),)),))
+    with pytest.raises(ValueError, match="no field 'clock_hz'"):
+        ActivityConfig(activity="walk", gaits=(("stairs_up", (("clock_hz", 2.0),)),))
+    with pytest.raises(ValueError, match="twice"):
+        ActivityConfig(activity="walk", gaits=STAIR_MODE + STAIR_MODE)
+    with pytest.raises(ValueError, match="each entry"):
+        ActivityConfig(activity="walk", gaits=(("stairs_up", 3),))
+    config = EnvConfig(activity=ActivityConfig(activity="walk", gaits=STAIR_MODE))
+    assert env_config_from_dict(json.loads(json.dumps(env_config_to_dict(config)))) == config
+
+
 # -- the HAR paper's reward ---------------------------------------------------------------------
 
 
@@ -370,6 +438,23 @@ def test_har_walk_errors_are_one_line(tmp_path):
     assert result.returncode == 2 and "without activities" in result.stderr
 
 
+def test_adaptation_is_never_missing_for_a_controller_that_stayed_up():
+    from dataclasses import asdict
+
+    from exo2d.compare import CompareConfig, adaptation_entry, markdown_tables
+
+    settled = adaptation_entry("har-rl", [0.5, 0.7], falls=1, delays=[0.9], episodes=3, latest_s=9.0)
+    assert settled["adaptation_s"] == pytest.approx(0.6) and not settled["lower_bound"] and settled["settled"] == 2
+    censored = adaptation_entry("rl", [0.5, float("nan")], falls=0, delays=[], episodes=2, latest_s=9.0)
+    assert censored["adaptation_s"] == pytest.approx(4.75) and censored["lower_bound"] and censored["settled"] == 1
+    assert math.isnan(censored["label_delay_s"])
+    fell = adaptation_entry("pd", [], falls=2, delays=[], episodes=2, latest_s=9.0)
+    assert math.isnan(fell["adaptation_s"]) and fell["fell"] == 2
+    text = markdown_tables({"rows": [], "adaptation": [settled, censored, fell], "config": asdict(CompareConfig())})
+    assert "| har-rl | 0.60 ± 0.10 | 2/3 | 1/3 | 0.90 |" in text
+    assert "| rl | >= 4.75 ± 4.25 | 1/2 | 0/2 | - |" in text and "| pd | - | 0/2 | 2/2 | - |" in text
+
+
 def test_the_compare_tables_show_the_step_symmetry():
     from dataclasses import asdict
 
@@ -404,3 +489,24 @@ def test_the_comparison_walks_stairs_and_slopes_at_human_scale():
         else:  # 8 degrees up, or down
             sign = 1 if activity == "slope" else -1
             assert env.course.height_at(start + 1.0) == pytest.approx(sign * math.tan(math.radians(8.0)))
+
+
+def test_the_pd_stair_mode_climbs_where_one_gait_stops_at_the_first_stair():
+    import dataclasses
+
+    from exo2d.compare import CompareConfig, _evaluation_config
+
+    def height_reached(config, seed):
+        env = Exo2DEnv(config=_evaluation_config(pd_env_options(config), "stairs_up", False, 6.0, CompareConfig()))
+        walker = PDWalker(env.observation_names, env.config.control_hz, config)
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(walker(obs))
+            done = terminated or truncated
+        return env.course.height_at(env.distance)
+
+    with_mode, one_gait = PDConfig(), dataclasses.replace(PDConfig(), modes=())
+    up = [height_reached(with_mode, seed) for seed in range(3)]
+    flat = [height_reached(one_gait, seed) for seed in range(3)]
+    assert np.mean(up) >= 0.15 and max(flat) < 0.15, (up, flat)  # 15 cm stairs: at least one up, on average
