@@ -108,14 +108,18 @@ class Numbers(Check):
     each: Number = Number()
     names: str = ""
     """What the numbers are, for the message ("hip, knee, ankle")."""
+    empty: bool = False
+    """With ``length`` None: whether no numbers at all is fine too."""
 
     def problem(self, value: Any, kind: Any) -> Optional[str]:
         sequence = isinstance(value, (tuple, list))
-        length_ok = sequence and (len(value) > 0 if self.length is None else len(value) == self.length)
+        length_ok = sequence and (len(value) >= (0 if self.empty else 1) if self.length is None
+                                  else len(value) == self.length)
         if length_ok and all(self.each.accepts(v) for v in value):
             return None
         names = f" ({self.names})" if self.names else ""
-        return f"{self.length or 'one or more'} numbers{names}, each {self.each.expected()}"
+        count = self.length or ("any number of" if self.empty else "one or more")
+        return f"{count} numbers{names}, each {self.each.expected()}"
 
 
 @dataclass(frozen=True)

@@ -286,7 +286,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(f"{fast_path.VARIABLE}=1: {fast_path.EPISODES} episodes per controller and activity instead of "
               f"{episodes} (a quick check; unset {fast_path.VARIABLE} for the full comparison)", file=sys.stderr)
         episodes = fast_path.EPISODES
-    config = CompareConfig(episodes=episodes, seconds=args.seconds, seed=args.seed)
+    config = CompareConfig(episodes=episodes, seconds=args.seconds, seed=args.seed, stair_rise_m=args.stair_rise,
+                           stair_run_m=args.stair_run, slope_deg=args.slope)
     controllers = load_controllers(args.rl, args.har_rl)
     model = HARModel.load(args.har or bundled_har_model())
     progress = None if args.json else (lambda line: print(line, file=sys.stderr))
@@ -394,6 +395,9 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--rl", default="terrains", metavar="MODEL", help="the label-free policy (default: terrains)")
     compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told policy (default: har-walk)")
     compare.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
+    compare.add_argument("--stair-rise", type=float, default=0.15, metavar="M", help="rise of each stair (default: 0.15)")
+    compare.add_argument("--stair-run", type=float, default=0.30, metavar="M", help="tread of each stair (default: 0.30)")
+    compare.add_argument("--slope", type=float, default=10.0, metavar="DEG", help="incline of the slopes (default: 10)")
     compare.add_argument("--out", metavar="FILE.md", help="also write the Markdown tables here")
     compare.add_argument("--json", action="store_true", help="print the rows as JSON instead of tables")
     compare.set_defaults(func=_cmd_compare)

@@ -7,7 +7,8 @@ flight limit: those are training devices). Measured per episode, from the env's
 (mean actuator power per kg, J/kg each second), the ZMP stability margin
 (mean over the steps with a foot down, cm) and whether it fell.
 
-- ``pd``: ``exo2d.baseline.PDWalker``, the same commands on every terrain;
+- ``pd``: ``exo2d.baseline.PDWalker``, whose stair mode (``PDConfig.modes``) the HAR label
+  selects, as har-rl is told it (its feedback is the same on every terrain);
 - ``rl``: a policy trained on the terrains without the activity (default: bundled ``terrains``);
 - ``har-rl``: a policy trained with the activity one-hot (default: bundled ``har-walk``),
   told what a HAR model recognises in a synthetic IMU recording of the activity,
@@ -18,7 +19,10 @@ flight limit: those are training devices). Measured per episode, from the env's
 Adaptation time (paper 3.3): each controller walks ``adaptation_schedule`` (flat
 walking, then stairs up); it is the time from the change until the 1 s moving
 means of speed and stability margin enter, and stay in, a band around their
-means over the last 3 s (``settle_speed_mps``, ``settle_stability_cm``).
+means over the last 3 s (``settle_speed_mps``, ``settle_stability_cm``). An
+episode that stays up but never settles counts as settling when that last 3 s
+window begins, and the controller's time is then a lower bound
+(``adaptation_entry``).
 """
 
 from __future__ import annotations
@@ -81,7 +85,9 @@ class CompareConfig:
     """The final level is the mean over the last this many seconds (s)."""
 
     def __post_init__(self) -> None:
-        validate(self, says={name: name for name in ("episodes", "seconds", "seed")})
+        validate(self, says={**{name: name for name in ("episodes", "seconds", "seed")},
+                             "stair_rise_m": "the stair rise (--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
+                             "slope_deg": "the slope (--slope)"})
 
 
 @dataclass
@@ -94,6 +100,12 @@ class Controller:
     """``EnvConfig`` values (as in a preset) of the env it runs in."""
     told: bool
     """Whether the observation carries the activity one-hot."""
+    labelled: Optional[bool] = None
+    """Whether the HAR label reaches it at all (the one-hot, or a mode it selects); None: as ``told``."""
+
+    def __post_init__(self) -> None:
+        if self.labelled is None:
+            self.labelled = self.told
 
 
 def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, seconds: float,
@@ -123,7 +135,7 @@ def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk")
 
     pd_values = pd_env_options()
     names = observation_names(_evaluation_config(pd_values, "walk", False, 10.0))  # the same on every row
-    controllers = [Controller("pd", PDWalker(names, 30.0, PDConfig()), pd_values, told=False)]
+    controllers = [Controller("pd", PDWalker(names, 30.0, PDConfig()), pd_values, told=False, labelled=True)]
     for name, model, told in (("rl", rl_model, False), ("har-rl", har_rl_model, True)):
         policy = load_policy(model)
         if policy.env_config.activity.one_hot != told:
@@ -235,7 +247,7 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
         for k in range(config.episodes):
             recording = schedule_recording(config.adaptation_schedule, subject=7 + k, seed=config.seed + k)
             infos, events = _run(controller, "walk", schedule_s, config.seed + k, config, recording, har_model,
-                                 labels="har" if controller.told else "none")
+                                 labels="har" if controller.labelled else "none")
             told = [e.time_s for e in events if e.time_s >= change_s and e.predicted == new_activity]
             if told:
                 delays.append(told[0] - change_s)
@@ -256,7 +268,7 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
             episodes, gaits = [], []
             for k in range(config.episodes):
                 recording, labels = None, "none"
-                if controller.told:
+                if controller.labelled:
                     if activity in HAR_LABEL:
                         length = max(config.seconds, har_model.windows.seconds) + 1.0  # at least one window
                         recording = schedule_recording(((HAR_LABEL[activity], length),),

@@ -136,6 +136,10 @@ class EnvConfig:
     """The line speeds up from min_speed_mps (as it leaves x = 0) to this over min_speed_ramp_s; None: constant."""
     min_speed_ramp_s: Annotated[float, Number(gt=0, unit="s")] = 6.0
     """How long the line takes to reach min_speed_final_mps (s)."""
+    terrain_scan_m: Annotated[Tuple[float, ...], Numbers(each=Number(ge=-2, le=2, unit="m"), empty=True)] = ()
+    """Sense the ground at these distances ahead of the pelvis (m; BipedalWalker's lidar, in one dimension): each
+    adds the ground's height there minus under the pelvis to the observation. () (the default): blind, as an
+    exoskeleton with IMUs and joint encoders is."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -185,7 +189,7 @@ def observation_table(config: Optional[EnvConfig] = None) -> List[Tuple[str, flo
 
     ``Exo2DEnv._observation`` computes the values in this order; values beyond
     the bounds are clipped (a body past them has blown up). A gait clock adds
-    two entries, an activity one-hot one per activity.
+    two entries, an activity one-hot one per activity, a terrain scan one per distance.
     """
     c = config if config is not None else EnvConfig()
     reach = 2.0 * c.body.standing_hip_height + c.body.hip_spacing
@@ -204,6 +208,7 @@ def observation_table(config: Optional[EnvConfig] = None) -> List[Tuple[str, flo
         rows += [("clock_sin", -1.0, 1.0), ("clock_cos", -1.0, 1.0)]
     if c.activity.one_hot:
         rows += [(f"activity_{name}", 0.0, 1.0) for name in ACTIVITIES]
+    rows += [(f"ground_ahead_{d:+.2f}m", -reach, reach) for d in c.terrain_scan_m]
     return rows
 
 
@@ -302,7 +307,9 @@ class Exo2DEnv(gym.Env):
     ``info["reward_terms"]`` too; ``mirror_phase`` (in the second half of each
     stride the observation is mirrored, left and right swapped and the clock
     half a stride on, and the action's halves are swapped);
-    ``servo_feedforward``. The ``walk`` training preset uses several of them.
+    ``servo_feedforward``; ``terrain_scan_m`` (the ground's height at distances
+    ahead of the pelvis, appended to the observation: not blind any more). The
+    ``walk`` training preset uses several of them.
     With activities (``activity=ActivityConfig(...)``), ``ActivityConfig.gaits``
     gives the reference gait each activity *label* selects, as an exoskeleton's
     modes do (a stairs mode: more hip and knee flexion); the label, not the true
@@ -747,6 +754,9 @@ class Exo2DEnv(gym.Env):
             values += (math.sin(angle), math.cos(angle))
         if c.activity.one_hot:
             values += [1.0 if name == self._label else 0.0 for name in ACTIVITIES]
+        if c.terrain_scan_m:
+            under = self.course.height_at(pelvis_x)
+            values += [self.course.height_at(pelvis_x + d) - under for d in c.terrain_scan_m]
         self._mirrored = c.mirror_phase and (self._time * c.gait.clock_hz) % 1.0 >= 0.5
         if self._mirrored:  # left and right swapped; the clock half a stride on (sin and cos negated)
             values = [values[i] for i in self._mirror_order]

@@ -415,6 +415,12 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
         assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
 
 
+def test_compare_takes_the_terrain_in_the_users_words_and_refuses_a_bad_one_before_any_work():
+    result = run("compare", "--stair-rise", "0.5")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip() == "exo2d: error: the stair rise (--stair-rise) must be a finite number > 0 m and <= 0.3 m, got 0.5"
+
+
 @pytest.mark.slow
 def test_har_walk_draws_a_gif(tmp_path):
     from PIL import Image
@@ -510,3 +516,18 @@ def test_the_pd_stair_mode_climbs_where_one_gait_stops_at_the_first_stair():
     up = [height_reached(with_mode, seed) for seed in range(3)]
     flat = [height_reached(one_gait, seed) for seed in range(3)]
     assert np.mean(up) >= 0.15 and max(flat) < 0.15, (up, flat)  # 15 cm stairs: at least one up, on average
+
+
+def test_the_terrain_scan_senses_the_stairs_ahead_and_is_off_by_default():
+    blind = EnvConfig(activity=ActivityConfig(activity="stairs_up"))
+    assert not any(name.startswith("ground_ahead") for name in observation_names(blind))
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="stairs_up"), terrain_scan_m=(0.0, 0.5, 1.5)))
+    assert env.observation_names[-3:] == ("ground_ahead_+0.00m", "ground_ahead_+0.50m", "ground_ahead_+1.50m")
+    obs, _ = env.reset(seed=0)
+    x = env.biped.state().pelvis_position[0]
+    course = env.course
+    assert obs[-3:] == pytest.approx([0.0, course.height_at(x + 0.5) - course.height_at(x),
+                                      course.height_at(x + 1.5) - course.height_at(x)], abs=1e-6)
+    assert obs[-1] > 0.04  # the first 5 cm stair is within 1.5 m of the start
+    with pytest.raises(ValueError, match="terrain_scan_m"):
+        EnvConfig(terrain_scan_m=(0.5, 9.0))
