@@ -15,7 +15,9 @@ from pathlib import Path
 
 from exo2d import gait
 from exo2d.policies import load_policy
-from exo2d.presets import WALK, Preset
+import dataclasses
+
+from exo2d.presets import QUICK, WALK, WALK_GAIT_SCHEDULE, GaitSchedule, Preset
 from exo2d.train import train
 
 FORWARD = {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True}
@@ -42,7 +44,7 @@ SYMMETRY = ("step_length_left_m", "step_length_right_m", "step_length_symmetry_p
 """The gait-lab measures printed for each variant."""
 
 VARIANTS = {
-    # name: (steps, env overrides of the case report's setting; None = the walk preset itself)
+    # name: (steps, env overrides of the case report's setting; None = the walk preset itself), or a whole Preset
     "forward": (600_000, {"reward": FORWARD, "alternate_legs": False, "flight_limit_s": 0.1}),
     "forward, stance hip, touchdown": (600_000, {"reward": FORWARD, "switch_rule": "touchdown", "flight_limit_s": 0.1,
                                                  "stance_actuated": ["hip"]}),
@@ -82,6 +84,12 @@ VARIANTS = {
     # The case report's leg alternation (only the moving leg driven, the stance leg braked, every step):
     "walk with the paper's leg alternation": (600_000, _walk(alternate_legs=True, switch_rule="step")),
     "walk": (None, None),
+    # Presets whose training, not their env, changes (a whole Preset): quick's reference curriculum moved later.
+    "quick, reference moved 300k-450k": dataclasses.replace(
+        QUICK, name="quick-late", gait_schedule=GaitSchedule(300_000, 450_000, WALK_GAIT_SCHEDULE.target)),
+    "quick, whole reference swing moved 300k-450k": dataclasses.replace(
+        QUICK, name="quick-late-whole", gait_schedule=GaitSchedule(
+            300_000, 450_000, (("swing_knee_peak", 0.25), ("swing_knee_width", 0.12)))),
 }
 
 
@@ -98,9 +106,12 @@ def main() -> None:
     if unknown:
         parser.error(f"unknown variant {unknown[0]!r}; the variants: {', '.join(map(repr, VARIANTS))}")
     for name in names:
-        steps, env = VARIANTS[name]
-        preset = WALK if env is None else Preset(name=name, description=name, env=env, ppo=WALK.ppo,
-                                                 total_timesteps=steps, checkpoints=4)
+        if isinstance(VARIANTS[name], Preset):
+            preset = VARIANTS[name]
+        else:
+            steps, env = VARIANTS[name]
+            preset = WALK if env is None else Preset(name=name, description=name, env=env, ppo=WALK.ppo,
+                                                     total_timesteps=steps, checkpoints=4)
         folder = Path(args.out) / re.sub(r"[^A-Za-z0-9.-]+", "_", name.replace("+", "plus")).strip("_")
         if args.seed:
             folder = folder.with_name(f"{folder.name}-seed{args.seed}")
