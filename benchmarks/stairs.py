@@ -1,0 +1,47 @@
+"""How far trained policies get on stairs and slopes, told the true activity from the start.
+
+    python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
+                                [--rows stairs_up,stairs_down]
+
+Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
+seeds 1000 on) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
+but told the true activity from the first step (``exo2d compare`` tells it what the HAR model
+recognises, "walk" until the first window is complete). The stairs attempts in
+docs/reference/training.md were measured with it. Prints falls, speed, distance and time per row.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from exo2d.compare import COMPARE_ACTIVITIES, CompareConfig, Controller, _episode_metrics, _run
+from exo2d.policies import load_policy
+from exo2d.presets import env_config_to_dict
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("models", nargs="+", metavar="MODEL")
+    parser.add_argument("--rise", type=float, default=0.15, help="stair rise (m; default 0.15)")
+    parser.add_argument("--run", type=float, default=0.30, help="stair tread (m; default 0.30)")
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--rows", default="stairs_up,stairs_down", help=f"comma-separated, of {', '.join(COMPARE_ACTIVITIES)}")
+    args = parser.parse_args()
+    config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
+    for model in args.models:
+        policy = load_policy(model)
+        values = env_config_to_dict(policy.env_config)
+        values["activity"] = {"gaits": values["activity"]["gaits"]}
+        controller = Controller(model, policy, values, told=policy.env_config.activity.one_hot)
+        for row in args.rows.split(","):
+            runs = [_episode_metrics(_run(controller, row, 10.0, config.seed + k, config)[0]) for k in range(args.episodes)]
+            distances = [r["distance_m"] for r in runs]
+            print(f"{model}  {row} ({args.rise:g} m stairs): falls {np.mean([r['fell'] for r in runs]):.0%}, "
+                  f"speed {np.mean([r['speed_mps'] for r in runs]):.2f} m/s, distance {np.mean(distances):.2f} m "
+                  f"(least {np.min(distances):.2f}), {np.mean([r['time_s'] for r in runs]):.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()
