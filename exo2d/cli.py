@@ -66,13 +66,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
     from . import fast_path
     from .presets import get_preset, with_settings
-    from .train import bundled_stand_in, check_out_folder, copy_bundled_result, train
 
     preset = get_preset(args.preset)
     if args.set:
         if args.resume:
             raise Exo2DError("a resumed run keeps its own settings: leave out --set")
-        preset = with_settings(preset, args.set)
+        preset = with_settings(preset, args.set)  # a bad setting is refused before torch is even imported
+    from .train import bundled_stand_in, check_out_folder, copy_bundled_result, train
     out = args.out or f"runs/{preset.name}"
     steps = args.steps if args.steps is not None else preset.total_timesteps
     what = "resuming" if args.resume else "training"

@@ -179,6 +179,7 @@ def test_an_output_path_that_cannot_be_written_is_refused_before_the_work(tmp_pa
     assert file.read_text() == "keep me" and list(folder.iterdir()) == []
 
 
+@pytest.mark.slow  # four CLI runs, two of them 20 s rollouts
 def test_the_fast_path_copies_the_bundled_result_of_a_training(tmp_path):
     import os
 
