@@ -38,6 +38,7 @@ from exo2d.activity import ActivityConfig
 from exo2d.baseline import PDConfig, PDWalker, pd_env_options
 from exo2d.presets import env_config_from_dict
 from exo2d.env import Exo2DEnv
+from exo2d.rollout import run_episode
 from exo2d.shaping import STAIRS_UP_GAIT
 
 STEP = np.array([0.15, 0.15, 0.3, 0.3, 0.05, 0.2, 0.1, 0.1, 0.1, 0.08])
@@ -55,12 +56,7 @@ def episode(config: PDConfig, seed: int, seconds: float = 10.0, rise: float = 0.
     if rise:
         values["terrain"] = {"step_rise_m": rise, "step_run_m": 0.30}
     env = Exo2DEnv(config=env_config_from_dict(values))
-    walker = PDWalker(env.observation_names, env.config.control_hz, config)
-    obs, info = env.reset(seed=seed)
-    done = False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(walker(obs))
-        done = terminated or truncated
+    info = run_episode(env, PDWalker(env.observation_names, env.config.control_hz, config), seed=seed).infos[-1]
     return info["distance"], info["time"], info["fell"], env.course.height_at(env.distance)
 
 

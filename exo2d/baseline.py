@@ -73,6 +73,7 @@ class PDConfig:
     def __post_init__(self) -> None:
         validate(self)
         object.__setattr__(self, "modes", ActivityConfig(gaits=self.modes).gaits)  # checked, by name, as the env's
+
     @classmethod
     def from_vector(cls, p: Sequence[float]) -> "PDConfig":
         """A config from the search's parameter vector (the order of ``vector()``)."""

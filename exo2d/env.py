@@ -386,17 +386,21 @@ class Exo2DEnv(gym.Env):
         if not isinstance(gait, GaitConfig) or gait.clock_hz != self.config.gait.clock_hz:
             raise Exo2DError(f"set_reference_gait needs a GaitConfig with clock_hz={self.config.gait.clock_hz}, got {gait!r}")
         self.config = dataclasses.replace(self.config, gait=gait)
-        self._select_reference()
+        self._reference = self._mode_gait()  # the curriculum moves the reference at once; only modes blend
+
+    def _mode_gait(self) -> GaitConfig:
+        """The reference gait of the current label: the env's gait with the label's mode on top (``ActivityConfig.gaits``)."""
+        changes = self.config.activity.gait_changes_of(self._label)
+        return dataclasses.replace(self.config.gait, **dict(changes)) if changes else self.config.gait
 
     def _select_reference(self, at_reset: bool = False) -> None:
-        """The reference gait of the current label: the env's gait with the label's mode on top (``ActivityConfig.gaits``).
+        """Select the current label's reference gait (``_mode_gait``).
 
         A new mode blends in over ``ActivityConfig.mode_blend_s`` from the
         reference in use (at reset: from the walking one, as the walker starts
         from standing), so a change of label never makes the targets jump.
         """
-        changes = self.config.activity.gait_changes_of(self._label)
-        new = dataclasses.replace(self.config.gait, **dict(changes)) if changes else self.config.gait
+        new = self._mode_gait()
         old = self.config.gait if at_reset else self._reference
         if new != old and self.config.activity.mode_blend_s > 0:
             self._blend_from, self._blend_start = old, (0.0 if at_reset else self._time)

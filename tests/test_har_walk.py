@@ -501,15 +501,11 @@ def test_the_pd_stair_mode_climbs_where_one_gait_stops_at_the_first_stair():
     import dataclasses
 
     from exo2d.compare import CompareConfig, _evaluation_config
+    from exo2d.rollout import run_episode
 
     def height_reached(config, seed):
         env = Exo2DEnv(config=_evaluation_config(pd_env_options(config), "stairs_up", False, 6.0, CompareConfig()))
-        walker = PDWalker(env.observation_names, env.config.control_hz, config)
-        obs, _ = env.reset(seed=seed)
-        done = False
-        while not done:
-            obs, _, terminated, truncated, _ = env.step(walker(obs))
-            done = terminated or truncated
+        run_episode(env, PDWalker(env.observation_names, env.config.control_hz, config), seed=seed)
         return env.course.height_at(env.distance)
 
     with_mode, one_gait = PDConfig(), dataclasses.replace(PDConfig(), modes=())
