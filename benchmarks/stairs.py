@@ -16,9 +16,8 @@ import argparse
 
 import numpy as np
 
-from exo2d.compare import COMPARE_ACTIVITIES, CompareConfig, Controller, _episode_metrics, _run
+from exo2d.compare import COMPARE_ACTIVITIES, CompareConfig, _episode_metrics, _run, policy_controller
 from exo2d.policies import load_policy
-from exo2d.presets import env_config_to_dict
 
 
 def main() -> None:
@@ -31,10 +30,7 @@ def main() -> None:
     args = parser.parse_args()
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
     for model in args.models:
-        policy = load_policy(model)
-        values = env_config_to_dict(policy.env_config)
-        values["activity"] = {"gaits": values["activity"]["gaits"]}
-        controller = Controller(model, policy, values, told=policy.env_config.activity.one_hot)
+        controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
             runs = [_episode_metrics(_run(controller, row, 10.0, config.seed + k, config)[0]) for k in range(args.episodes)]
             distances = [r["distance_m"] for r in runs]

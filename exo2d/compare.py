@@ -131,7 +131,6 @@ def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk")
     from .baseline import PDConfig, PDWalker, pd_env_options
     from .env import observation_names
     from .policies import load_policy
-    from .presets import env_config_to_dict
 
     pd_values = pd_env_options()
     names = observation_names(_evaluation_config(pd_values, "walk", False, 10.0))  # the same on every row
@@ -141,10 +140,17 @@ def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk")
         if policy.env_config.activity.one_hot != told:
             want = "with" if told else "without"
             raise Exo2DError(f"{model}: the '{name}' controller needs a policy trained {want} the activity in its observation")
-        values = env_config_to_dict(policy.env_config)
-        values["activity"] = {"gaits": values["activity"]["gaits"]}  # the rest of the activity is the comparison's
-        controllers.append(Controller(name, policy, values, told=told))
+        controllers.append(policy_controller(name, policy))
     return controllers
+
+
+def policy_controller(name: str, policy: Any) -> Controller:
+    """A trained policy as a controller: its own env settings and gait modes; the activity is the comparison's."""
+    from .presets import env_config_to_dict
+
+    values = env_config_to_dict(policy.env_config)
+    values["activity"] = {"gaits": values["activity"]["gaits"]}
+    return Controller(name, policy, values, told=policy.env_config.activity.one_hot)
 
 
 def _run(controller: Controller, activity: str, seconds: float, seed: int, config: CompareConfig, recording=None,
