@@ -28,9 +28,10 @@ def main() -> None:
         model = har.train_model(windows, classifier)
         model.predict_windows(batch[:10])  # warm up
         start = time.perf_counter()
-        features = har.window_features(batch)
+        har.window_features(batch)
         featurised = time.perf_counter() - start
-        model.estimator.predict(features)
+        start = time.perf_counter()
+        model.predict_windows(batch)  # the whole Pipeline: features, z-score, classifier
         total = time.perf_counter() - start
         latencies = []
         for window in windows.data[: args.single]:

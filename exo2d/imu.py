@@ -31,9 +31,9 @@ from typing import Dict, List, Sequence, Tuple, Union
 
 import numpy as np
 
-from .constants import GRAVITY
+from .constants import ACTIVITIES, CHANNELS, GRAVITY
 from .errors import Exo2DError
-from .har import ACTIVITIES, CHANNELS
+
 
 @dataclass(frozen=True)
 class GaitPattern:

@@ -5,6 +5,8 @@ import json
 import subprocess
 import sys
 
+from dataclasses import asdict
+
 import numpy as np
 import pytest
 
@@ -186,6 +188,37 @@ def test_zscore_is_fitted_on_the_training_windows_only(windows):
     np.testing.assert_allclose(scaler.mean_, windows.features[train].mean(axis=0))
     np.testing.assert_allclose(scaler.scale_, windows.features[train].std(axis=0))
     assert not np.allclose(scaler.mean_, windows.features.mean(axis=0))
+
+
+def test_the_pipeline_is_the_model_windows_in_labels_out(windows):
+    """The features are the Pipeline's first step: it takes raw (n, N, 6) windows, as cross-validation does."""
+    from sklearn.model_selection import cross_val_score
+
+    pipeline = har.build_pipeline("rf", config=FAST)
+    assert [name for name, _ in pipeline.steps] == ["features", "zscore", "forest"]
+    pipeline.fit(windows.data, windows.labels)
+    assert list(pipeline[:-1].get_feature_names_out()) == list(har.FEATURE_NAMES)
+    np.testing.assert_allclose(pipeline[:1].transform(windows.data[:3]), windows.features[:3])
+    scores = cross_val_score(har.build_pipeline("rf", config=FAST), windows.data, windows.labels, cv=3)
+    assert scores.mean() > 0.6  # five activities: chance is 0.2
+
+
+def test_a_model_saved_before_the_features_step_loads_and_predicts_the_same(tmp_path, windows):
+    """A version-2 file (features computed outside the Pipeline) gets the features step put first on loading."""
+    import skops.io
+    from sklearn.pipeline import Pipeline
+
+    model = har.train_model(windows, "rf", config=FAST)
+    old = Pipeline(model.estimator.steps[1:])  # zscore and forest only: what version 2 stored
+    payload = {"format": har.MODEL_FORMAT, "version": 2, "estimator": old, "windows": asdict(model.windows),
+               "labels": list(model.labels), "classifier": "rf", "feature_names": list(har.FEATURE_NAMES),
+               "exo2d_version": "0.1.0", "hyperparameters": {}}
+    skops.io.dump(payload, tmp_path / "v2.skops")
+    loaded = har.HARModel.load(tmp_path / "v2.skops")
+    assert loaded.estimator.steps[0][0] == "features"
+    np.testing.assert_array_equal(loaded.predict_windows(windows.data), model.predict_windows(windows.data))
+    model.save(tmp_path / "v3.skops")
+    assert har.HARModel.load(tmp_path / "v3.skops").estimator.steps[0][0] == "features"
 
 
 def test_random_split_is_stratified_and_seeded(windows):
