@@ -34,7 +34,6 @@ from typing import TYPE_CHECKING, Annotated, Any, Callable, Dict, List, Optional
 
 import numpy as np
 
-from . import interrupt
 from .activity import HAR_LABEL_TO_ACTIVITY, ActivityConfig
 from .checks import Count, Number, Positive, validate
 from .errors import Exo2DError
@@ -158,19 +157,13 @@ def _run(controller: Controller, activity: str, seconds: float, seed: int, confi
     """One episode: the infos of every step, and the HAR windows classified (``LabelEvent``s)."""
     from .env import Exo2DEnv
     from .har_loop import HARInTheLoop
+    from .rollout import run_episode
 
     env: Any = Exo2DEnv(config=_evaluation_config(controller.env_values, activity, controller.told, seconds, config))
     if recording is not None:
         env = HARInTheLoop(env, recording, har_model, labels=labels)
-    obs, _ = env.reset(seed=seed)
-    infos = []
-    done = False
-    while not done:
-        interrupt.check()  # a Ctrl-C that landed where Python drops exceptions
-        obs, _, terminated, truncated, info = env.step(controller.policy(obs))
-        infos.append(info)
-        done = terminated or truncated
-    return infos, list(getattr(env, "events", []))
+    episode = run_episode(env, controller.policy, seed=seed)
+    return episode.infos, list(getattr(env, "events", []))
 
 
 def _episode_metrics(infos: Sequence[Dict[str, Any]]) -> Dict[str, float]:

@@ -21,7 +21,6 @@ from typing import Any, Dict, List, Optional, Tuple
 import gymnasium as gym
 import numpy as np
 
-from . import interrupt
 from .activity import activity_of_label
 from .errors import Exo2DError
 
@@ -210,28 +209,20 @@ def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "
     env = HARInTheLoop(Exo2DEnv(render_mode=render_mode, config=policy.env_config.for_evaluation(),
                                 max_episode_seconds=max(length, 1.0 / 30.0)),
                        recording, har_model, labels=labels, stream=stream)
-    frames = []
-    told_right = steps = 0
+    from .rollout import run_episode
+
     try:
-        obs, info = env.reset(seed=seed)
-        if gif is not None:
-            frames.append(env.render())
-        done = False
-        while not done:
-            interrupt.check()  # a Ctrl-C that landed where Python drops exceptions
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-            done = terminated or truncated or info["time"] >= length - 1e-9
-            steps += 1
-            told_right += info["told_activity"] == info["true_activity"]
-            if gif is not None and (steps % frame_every == 0 or done):
-                frames.append(env.render())
+        episode = run_episode(env, policy, seed=seed, render=gif is not None, frame_every=frame_every)
     finally:
         env.close()
     if gif is not None:
         from .render import save_gif
 
-        save_gif(frames, gif, fps=env.unwrapped.metadata["render_fps"] / frame_every)
+        save_gif(episode.frames, gif, fps=env.unwrapped.metadata["render_fps"] / frame_every)
+    infos = episode.infos
+    info = infos[-1]
+    told_right = sum(i["told_activity"] == i["true_activity"] for i in infos)
     events = env.events
     right = [activity_of_label(e.predicted) == activity_of_label(e.true) for e in events]
     return HarWalkResult(float(info["distance"]), float(info["time"]), bool(info["fell"]), list(events),
-                         float(np.mean(right)) if right else float("nan"), told_right / max(steps, 1), len(frames))
+                         float(np.mean(right)) if right else float("nan"), told_right / len(infos), len(episode.frames))

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Union
 
+import gymnasium as gym
 import numpy as np
 
 from . import interrupt
@@ -68,20 +69,26 @@ class Episode:
         return float(self.infos[-1]["distance"]) if self.infos else 0.0
 
 
-def run_episode(env: Exo2DEnv, policy: Policy, seed: Optional[int] = None, seconds: Optional[float] = None,
-                render: bool = False) -> Episode:
-    """Run ``policy`` from ``env.reset(seed=seed)`` until the episode ends or ``seconds`` pass."""
+def run_episode(env: gym.Env, policy: Policy, seed: Optional[int] = None, seconds: Optional[float] = None,
+                render: bool = False, frame_every: int = 1) -> Episode:
+    """Run ``policy`` from ``env.reset(seed=seed)`` until the episode ends or ``seconds`` pass.
+
+    ``env`` is an ``Exo2DEnv`` or a wrapper of one (``HARInTheLoop``, say). With
+    ``render``, the reset frame, every ``frame_every``-th step's and the last
+    step's are drawn.
+    """
     episode = Episode()
     obs, _ = env.reset(seed=seed)
     if render:
         episode.frames.append(env.render())
-    max_steps = None if seconds is None else int(round(seconds * env.config.control_hz))
+    max_steps = None if seconds is None else int(round(seconds * env.unwrapped.config.control_hz))
     while max_steps is None or len(episode.rewards) < max_steps:
         interrupt.check()  # a Ctrl-C that landed where Python drops exceptions
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         episode.rewards.append(reward)
         episode.infos.append(info)
-        if render:
+        done = terminated or truncated or len(episode.rewards) == max_steps
+        if render and (len(episode.rewards) % frame_every == 0 or done):
             episode.frames.append(env.render())
         if terminated or truncated:
             episode.terminated = terminated
