@@ -28,13 +28,14 @@ exoskeleton's brake), which Pymunk solves with no Python cost per substep.
 from __future__ import annotations
 
 import math
+import signal
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Annotated, Callable, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 import pymunk
 
-from .chipmunk import BodyReader, ContactReader, float_setter
 from .checks import Interval, Positive, Switch, validate
 from .errors import Exo2DError
 
@@ -244,9 +245,11 @@ class Biped:
         ground_height: the ground height under a point x, used to put the lowest
             point of the soles on the ground.
         x: initial pelvis x (m).
-        fast: read and command the bodies through ``exo2d.chipmunk``'s direct
-            Chipmunk calls; False uses Pymunk's public API (same numbers,
-            slower); None follows ``exo2d.chipmunk.FAST``.
+
+    Written against Pymunk's public API. ``exo2d.chipmunk.FastBiped`` is the
+    same body with its read-outs and setters calling Chipmunk directly (the
+    same numbers, faster); the env uses it unless ``exo2d.chipmunk.FAST`` is
+    False.
     """
 
     def __init__(
@@ -256,7 +259,6 @@ class Biped:
         joint_angles: Sequence[float],
         ground_height: Callable[[float], float],
         x: float = 0.0,
-        fast: Optional[bool] = None,
     ) -> None:
         self.config = config
         c = config
@@ -344,16 +346,19 @@ class Biped:
         self._foot_rows = [self._bodies.index(foot) for foot in self.feet]
         space.add(*self._bodies, *self._shapes, *constraints)
         self.space = space
-        self._reader = BodyReader(space, self._bodies, fast=fast)
-        self._contact_reader = ContactReader(self.feet, fast=fast)
-        self._set_max_force = [float_setter(m, "max_force", fast) for m in self.motors]
-        self._set_rate = [float_setter(m, "rate", fast) for m in self.motors]
-        self._set_rest_angle = [float_setter(s, "rest_angle", fast) for s in self.springs]
-        self._set_stiffness = [float_setter(s, "stiffness", fast) for s in self.springs]
-        self._set_damping = [float_setter(s, "damping", fast) for s in self.springs]
+        # Per joint, a function setting one property of its motor or spring (motor.max_force = value, ...).
+        self._set_max_force = self._setters(self.motors, "max_force")
+        self._set_rate = self._setters(self.motors, "rate")
+        self._set_rest_angle = self._setters(self.springs, "rest_angle")
+        self._set_stiffness = self._setters(self.springs, "stiffness")
+        self._set_damping = self._setters(self.springs, "damping")
         self.masses = np.array([b.mass for b in self._bodies])
         self.moments = np.array([b.moment for b in self._bodies])
         self._centres = np.array([tuple(b.center_of_gravity) for b in self._bodies])
+
+    def _setters(self, constraints: Sequence[pymunk.Constraint], name: str) -> List[Callable[[float], None]]:
+        """Per constraint, a function setting its float property ``name`` (Pymunk's public API)."""
+        return [partial(setattr, constraint, name) for constraint in constraints]
 
     # -- actuation ---------------------------------------------------------------------------
 
@@ -411,7 +416,7 @@ class Biped:
 
     def state(self) -> BodyState:
         """Read every body once and derive the joints' positions, angles and velocities."""
-        raw = self._reader.read()  # (7, 6): x, y, angle, vx, vy, angular velocity
+        raw = self._read_bodies()  # (7, 6): x, y, angle, vx, vy, angular velocity
         rows = raw.tolist()
         finite = math.isfinite(sum(map(sum, rows))) or bool(np.isfinite(raw).all())  # a finite sum has no NaN or inf
         pelvis = rows[0]
@@ -431,6 +436,10 @@ class Biped:
             foot_angles=[rows[row][2] for row in self._foot_rows],
             bodies=raw,
         )
+
+    def _read_bodies(self) -> np.ndarray:
+        """x, y (origin), angle, vx, vy (centre of mass) and angular velocity of every body, shape (7, 6)."""
+        return np.array([(*b.position, b.angle, *b.velocity, b.angular_velocity) for b in self._bodies])
 
     def hip_points(self, state: BodyState) -> List[List[float]]:
         """World (x, y) of the case report's two hip points in ``state``, left and right.
@@ -481,10 +490,51 @@ class Biped:
         The slip speed is the mean horizontal speed of the sole at its contact
         points: rolling over the heel or the toe does not slip, sliding does.
         """
-        return self._contact_reader.read()
+        contacts, slip = [0.0, 0.0], [0.0, 0.0]
+        for i, foot in enumerate(self.feet):
+            speeds = contact_speeds(foot)
+            if speeds:
+                contacts[i] = 1.0
+                slip[i] = sum(speeds) / len(speeds)
+        return contacts, slip
 
     def pose(self) -> Pose:
         """The world outline of every segment, for drawing."""
         feet = np.array([[shape.body.local_to_world(v) for v in shape.get_vertices()] for shape in self.foot_shapes])
         pelvis = np.array([self.pelvis.local_to_world(v) for v in self._shapes[0].get_vertices()])
         return Pose(np.asarray(self.state().joints), feet, pelvis)
+
+
+_CTRL_C = {signal.SIGINT}
+_CAN_DEFER_SIGNALS = hasattr(signal, "pthread_sigmask")  # POSIX; Windows has no signal masks
+
+
+def contact_speeds(body: pymunk.Body) -> List[float]:
+    """The horizontal speed of ``body`` at each of its contact points of the last physics step (m/s)."""
+    speeds: List[float] = []
+    kept: List[BaseException] = []
+
+    def collect(arbiter: pymunk.Arbiter) -> None:
+        try:
+            for point in arbiter.contact_point_set.points:
+                speeds.append(abs(body.velocity_at_world_point(point.point_a).x))
+        except BaseException as error:  # Pymunk would print and drop it: raised after the readout
+            kept.append(error)
+
+    # Pymunk calls ``collect`` from C, where a Ctrl-C's KeyboardInterrupt would be printed and
+    # dropped: Ctrl-C waits until the readout is done. The mask holds it back in this thread; a
+    # signal sent to the process can still be taken by another thread (numpy's or torch's) and
+    # raised here, so anything raised inside ``collect`` is kept and raised after.
+    # The mask is read before Ctrl-C is blocked: a KeyboardInterrupt raised as the block call
+    # returns would otherwise leave Ctrl-C blocked for good (and in every process started after).
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, ()) if _CAN_DEFER_SIGNALS else None
+    try:
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C)
+        body.each_arbiter(collect)
+    finally:
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    if kept:
+        raise kept[0]
+    return speeds

@@ -6,16 +6,18 @@ makes dozens of such calls, and their wrapping cost more than the physics
 itself. Each reader, setter and stepper here calls Chipmunk directly through
 Pymunk's own cffi ``lib`` and gives exactly the numbers the public API gives.
 
-They use Pymunk internals (the ``_space``, ``_body`` and ``_constraint``
-pointers, the experimental ``pymunk.batch`` module), so each one checks at
-construction that it can, and otherwise falls back to the public API with the
-same result. ``fast=False``, or ``exo2d.chipmunk.FAST = False`` before an env's
-``reset``, forces the fallback (the tests compare the two).
+``exo2d.body.Biped`` is written against Pymunk's public API; ``FastBiped``
+here is the same body with its read-outs and setters replaced by these. They
+use Pymunk internals (the ``_space``, ``_body`` and ``_constraint`` pointers,
+the experimental ``pymunk.batch`` module), so each one checks at construction
+that it can, and otherwise falls back to the public API with the same result.
+``exo2d.chipmunk.FAST = False`` before an env's ``reset`` makes it use the plain
+``Biped`` and Pymunk's own ``Space.step`` (the tests compare the two, bit for
+bit).
 """
 
 from __future__ import annotations
 
-import signal
 from functools import lru_cache, partial
 from typing import Any, Callable, List, Optional, Sequence, Tuple
 
@@ -27,11 +29,10 @@ try:
 except ImportError:  # a Pymunk without its cffi module where we expect it: public API only
     _ffi = _lib = None
 
-FAST = True
-"""Whether readers, setters and steppers made with ``fast=None`` call Chipmunk directly where they can."""
+from .body import Biped, contact_speeds
 
-_CTRL_C = {signal.SIGINT}
-_CAN_DEFER_SIGNALS = hasattr(signal, "pthread_sigmask")  # POSIX; Windows has no signal masks
+FAST = True
+"""Whether the env's body (``FastBiped``) and stepper call Chipmunk directly where they can."""
 
 
 class BodyReader:
@@ -44,11 +45,11 @@ class BodyReader:
 
     _verified: Optional[bool] = None  # whether pymunk.batch reads what the properties read (checked once)
 
-    def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
+    def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body]) -> None:
         self.space = space
         self.bodies = list(bodies)
         self._iterate: Optional[Callable[[], None]] = None  # set by _setup_batch: one Chipmunk call filling the batch buffer
-        if _fast(fast) and BodyReader._verified is not False:
+        if _lib is not None and BodyReader._verified is not False:
             try:
                 self._setup_batch()
                 batched = self._read_batch()
@@ -128,10 +129,10 @@ class ContactReader:
     ``ContactPointSet`` per contact.
     """
 
-    def __init__(self, bodies: Sequence[pymunk.Body], fast: Optional[bool] = None) -> None:
+    def __init__(self, bodies: Sequence[pymunk.Body]) -> None:
         self.bodies = list(bodies)
         self._speeds: List[float] = []
-        self._callback = _contact_callback() if _fast(fast) else None
+        self._callback = _contact_callback() if _lib is not None else None
         if self._callback is not None:
             self._pointers = [body._body for body in self.bodies]
             self._handle = _ffi.new_handle(self._speeds)  # the callback's way back to our list
@@ -145,46 +146,19 @@ class ContactReader:
         """Per body: 1.0 where it touches something (else 0.0), and the mean slip speed there (m/s)."""
         contacts = [0.0] * len(self.bodies)
         slip = [0.0] * len(self.bodies)
-        speeds = self._speeds
         for i, body in enumerate(self.bodies):
-            speeds.clear()
             if self._callback is not None:
+                speeds = self._speeds  # the list the callback fills
+                speeds.clear()
                 _lib.cpBodyEachArbiter(self._pointers[i], self._callback, self._handle)
                 if _callback_errors:  # raised in the callback, kept by _keep_error
                     raise _callback_errors.pop()
-            else:
-                self._each_arbiter(body)
+            else:  # Pymunk's Body.each_arbiter
+                speeds = contact_speeds(body)
             if speeds:
                 contacts[i] = 1.0
                 slip[i] = sum(speeds) / len(speeds)
         return contacts, slip
-
-    def _each_arbiter(self, body: pymunk.Body) -> None:
-        kept: List[BaseException] = []
-
-        def collect(arbiter: pymunk.Arbiter) -> None:
-            try:
-                for point in arbiter.contact_point_set.points:
-                    self._speeds.append(abs(body.velocity_at_world_point(point.point_a).x))
-            except BaseException as error:  # Pymunk would print and drop it: raised after the readout
-                kept.append(error)
-
-        # Pymunk calls ``collect`` from C, where a Ctrl-C's KeyboardInterrupt would be printed and
-        # dropped: Ctrl-C waits until the readout is done. The mask holds it back in this thread; a
-        # signal sent to the process can still be taken by another thread (numpy's or torch's) and
-        # raised here, so anything raised inside ``collect`` is kept and raised after.
-        # The mask is read before Ctrl-C is blocked: a KeyboardInterrupt raised as the block call
-        # returns would otherwise leave Ctrl-C blocked for good (and in every process started after).
-        mask = signal.pthread_sigmask(signal.SIG_BLOCK, ()) if _CAN_DEFER_SIGNALS else None
-        try:
-            if mask is not None:
-                signal.pthread_sigmask(signal.SIG_BLOCK, _CTRL_C)
-            body.each_arbiter(collect)
-        finally:
-            if mask is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-        if kept:
-            raise kept[0]
 
 
 _callback_errors: List[BaseException] = []
@@ -220,9 +194,9 @@ _SETTERS = {
 }
 
 
-def float_setter(constraint: pymunk.Constraint, name: str, fast: Optional[bool] = None) -> Callable[[float], None]:
+def float_setter(constraint: pymunk.Constraint, name: str) -> Callable[[float], None]:
     """A function setting ``constraint.<name>`` (a float property), calling Chipmunk directly where it can."""
-    function = _setter_function(type(constraint), name) if _fast(fast) else None
+    function = _setter_function(type(constraint), name) if _lib is not None else None
     pointer = getattr(constraint, "_constraint", None)
     if function is not None and pointer is not None:
         return partial(function, pointer)
@@ -235,9 +209,32 @@ def _setter_function(kind: type, name: str) -> Optional[Callable[..., None]]:
     return getattr(_lib, function, None) if function is not None else None
 
 
-def _fast(fast: Optional[bool]) -> bool:
-    """Whether to take the direct path: ``fast``, or the module's ``FAST`` when None; never without Pymunk's cffi lib."""
-    return (FAST if fast is None else fast) and _lib is not None
+class FastBiped(Biped):
+    """``exo2d.body.Biped`` with its body read-out, contact read-out and setters calling Chipmunk directly.
+
+    The same bodies, joints and numbers (the tests compare the two bit for bit);
+    about 1.6x faster per env step. Each direct path falls back to the public
+    API where the installed Pymunk does not offer it.
+    """
+
+    def __init__(self, space: pymunk.Space, *args: Any, **kwargs: Any) -> None:
+        super().__init__(space, *args, **kwargs)
+        self._reader = BodyReader(space, self._bodies)
+        self._contact_reader = ContactReader(self.feet)
+
+    def _setters(self, constraints: Sequence[pymunk.Constraint], name: str) -> List[Callable[[float], None]]:
+        return [float_setter(constraint, name) for constraint in constraints]
+
+    def _read_bodies(self) -> np.ndarray:
+        return self._reader.read()
+
+    def foot_contacts(self) -> Tuple[List[float], List[float]]:
+        return self._contact_reader.read()
+
+
+def biped_class() -> type:
+    """The body the env builds: ``FastBiped``, or the plain ``Biped`` when ``FAST`` is False or Pymunk has no cffi lib."""
+    return FastBiped if FAST and _lib is not None else Biped
 
 
 class SpaceStepper:
@@ -250,12 +247,12 @@ class SpaceStepper:
     callbacks) then runs once after the ``n`` steps instead of after each.
     """
 
-    def __init__(self, space: pymunk.Space, fast: Optional[bool] = None) -> None:
+    def __init__(self, space: pymunk.Space) -> None:
         self.space = space
         self._raw = None
         internals = all(hasattr(space, name) for name in ("_space", "_locked", "_add_later", "_remove_later",
                                                          "_post_step_callbacks"))
-        if _fast(fast) and internals and hasattr(_lib, "cpSpaceStep"):
+        if FAST and _lib is not None and internals and hasattr(_lib, "cpSpaceStep"):
             self._raw = partial(_lib.cpSpaceStep, space._space)
         self._checked = False
 

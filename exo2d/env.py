@@ -16,7 +16,7 @@ from .activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, activity_of_label
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
 from .checks import Finite, Names, Nested, Number, Numbers, OneOf, Positive, Switch, validate
 from .constants import GRAVITY
-from .chipmunk import SpaceStepper
+from .chipmunk import SpaceStepper, biped_class
 from .errors import Exo2DError
 from .har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
                          support_base, zero_moment_point)
@@ -447,7 +447,7 @@ class Exo2DEnv(gym.Env):
         self.space.gravity = (0.0, -GRAVITY)
         self.course: Course = terrain.course(self.np_random)
         self.course.add_to(self.space)
-        self.biped = Biped(self.space, c.body, angles, self.course.height_at)
+        self.biped = biped_class()(self.space, c.body, angles, self.course.height_at)
         self._stepper = SpaceStepper(self.space)
         self._required_m = -c.min_speed_mps * c.min_speed_grace_s if c.min_speed_mps is not None else 0.0
         self._x0 = self.biped.pelvis.position.x

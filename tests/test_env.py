@@ -4,6 +4,7 @@ import math
 import os
 import signal
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -440,7 +441,8 @@ def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch, fast):
         monkeypatch.setattr(pymunk.Body, "velocity_at_world_point", ctrl_c_once)
     env = Exo2DEnv()
     env.reset(seed=0)
-    assert env.biped._contact_reader.fast is fast
+    assert isinstance(env.biped, chipmunk.FastBiped) is fast
+    assert not fast or env.biped._contact_reader.fast
 
     def interrupt(signum, frame):
         raise _CtrlC
@@ -455,10 +457,25 @@ def test_a_ctrl_c_during_the_contact_readout_is_not_lost(monkeypatch, fast):
     assert sent
 
 
+def test_the_plain_biped_uses_only_pymunks_public_api():
+    """exo2d.body imports nothing of exo2d.chipmunk: a student reads the body in plain Pymunk."""
+    import ast
+
+    import exo2d.body
+
+    tree = ast.parse(Path(exo2d.body.__file__).read_text())
+    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    imported |= {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
+    assert not any("chipmunk" in name or "cffi" in name for name in imported if name)
+    attributes = {node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)}
+    assert not attributes & {"_space", "_body", "_constraint", "_shape"}  # Pymunk's internal C pointers
+
+
 def test_the_direct_chipmunk_paths_are_in_use():
     """The fast readers, setters and stepper of exo2d.chipmunk work with the installed Pymunk (else the env is ~1.6x slower)."""
     env = Exo2DEnv()
     env.reset(seed=0)
+    assert isinstance(env.biped, chipmunk.FastBiped)
     assert env.biped._reader.fast and env.biped._contact_reader.fast and env._stepper.fast
     assert all(isinstance(setter.func, type(chipmunk._lib.cpSpaceStep)) for setter in env.biped._set_rate)
 
@@ -536,7 +553,8 @@ def test_the_direct_chipmunk_paths_give_exactly_the_public_apis_numbers(monkeypa
         monkeypatch.setattr(chipmunk, "FAST", fast)
         env = Exo2DEnv(config=config, **options)
         records.append(_episode_record(env, seed=5, steps=150, scale=0.5))
-        assert env.biped._reader.fast is fast and env.biped._contact_reader.fast is fast and env._stepper.fast is fast
+        assert type(env.biped) is (chipmunk.FastBiped if fast else Biped) and env._stepper.fast is fast
+        assert not fast or (env.biped._reader.fast and env.biped._contact_reader.fast)
     assert records[0] == records[1]
 
 
