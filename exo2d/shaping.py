@@ -52,6 +52,9 @@ class GaitConfig:
     landing_knee_deg: NonNegative = 0.0
     """Knee flexion the reference adds at heel strike, straightening over early stance (degrees): the leg that
     lands on a higher stair lands bent and lifts the body as it extends."""
+    stair_pattern: Annotated[float, Number(ge=0, le=1)] = 0.0
+    """How much of the stair-ascent pattern (``STAIR_ASCENT``) the reference is, 0 to 1, in place of the walking
+    one: a step of one tread, the hip and knee flexed about 60 degrees at landing, the knee 95 in swing."""
     slip_weight: NonNegative = 0.0
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
 
@@ -69,6 +72,45 @@ STAIRS_UP_GAIT: Tuple[Tuple[str, float], ...] = (("swing_hip_deg", 20.0), ("land
 """The stairs-up mode's reference (``ActivityConfig.gaits``): the hip flexed 45 degrees and the knee 51 at landing,
 79 at most in swing (the walking reference: 25, 6 and 63), so the foot clears and lands on a higher tread. People climbing
 stairs flex the hip about 60 and the knee about 90-100 degrees (Riener, Rabuffetti, Frigo 2002, Gait & Posture 15)."""
+
+STAIR_ASCENT: Tuple[Tuple[float, float, float, float], ...] = (
+    # (stride phase, hip, knee flexion, ankle dorsiflexion), degrees; phase 0 = the foot lands on the next stair
+    (0.0, 58.0, 60.0, 5.0), (0.1, 50.0, 48.0, 12.0), (0.2, 38.0, 30.0, 15.0), (0.3, 25.0, 15.0, 12.0),
+    (0.4, 14.0, 8.0, 8.0), (0.5, 7.0, 10.0, -5.0), (0.6, 8.0, 30.0, -15.0), (0.7, 30.0, 80.0, 5.0),
+    (0.75, 42.0, 95.0, 8.0), (0.8, 55.0, 92.0, 10.0), (0.9, 64.0, 75.0, 5.0),
+)
+"""The stair-ascent pattern (``GaitConfig.stair_pattern``): key poses of one stride, shaped after the sagittal
+joint angles of people climbing stairs (hip about 60 degrees flexed and knee about 60 at foot contact, the knee
+about 95 in swing, a push-off at the end of stance; Riener, Rabuffetti, Frigo 2002, Gait & Posture 15). With the
+pelvis upright and 0.4 m segments, the landing foot is then 0.30 m ahead of the other and 0.18 m above it: a
+15 cm stair of 30 cm tread, with 3 cm to spare."""
+STAIR_HARMONICS = 4
+"""Fourier harmonics of the smooth periodic curve fitted through ``STAIR_ASCENT``'s key poses."""
+
+
+def _fourier_fit(keys: Sequence[Tuple[float, ...]], harmonics: int) -> np.ndarray:
+    """Least-squares Fourier coefficients (3, 2 * harmonics + 1) of the key poses, one row per joint."""
+    keys = np.asarray(keys, dtype=np.float64)
+    phase = 2 * math.pi * keys[:, 0]
+    basis = [np.ones_like(phase)]
+    for k in range(1, harmonics + 1):
+        basis += [np.cos(k * phase), np.sin(k * phase)]
+    basis = np.stack(basis, axis=1)
+    return np.linalg.lstsq(basis, keys[:, 1:], rcond=None)[0].T
+
+
+_STAIR_COEFFICIENTS = _fourier_fit(STAIR_ASCENT, STAIR_HARMONICS).tolist()
+
+
+def stair_ascent_leg(p: float) -> Tuple[float, float, float]:
+    """(hip, knee, ankle) joint angles (rad) of the stair-ascent pattern at stride phase ``p``."""
+    angle = 2 * math.pi * (p % 1.0)
+    waves = [1.0]
+    for k in range(1, STAIR_HARMONICS + 1):
+        waves += [math.cos(k * angle), math.sin(k * angle)]
+    hip, knee, ankle = (sum(c * w for c, w in zip(row, waves)) for row in _STAIR_COEFFICIENTS)
+    return math.radians(hip), -math.radians(knee), math.radians(ankle)
+
 
 LANDING_CENTRE, LANDING_WIDTH = -0.02, 0.1
 """Where (stride phase, 0 = heel strike) and how wide the stair step's extra hip and knee flexion is."""
@@ -90,6 +132,14 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
                          + gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH))
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
+    w = gait.stair_pattern
+    if w > 0:  # the stair-ascent pattern in place of the walking one (the mode's extra bumps stay on top)
+        bumps = (math.radians(gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH)),
+                 -math.radians(gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH)))
+        walking = (hip - bumps[0], knee - bumps[1], ankle)
+        stair = stair_ascent_leg(p)
+        hip, knee, ankle = ((1 - w) * a + w * b for a, b in zip(walking, stair))
+        hip, knee = hip + bumps[0], knee + bumps[1]
     return hip, knee, ankle
 
 

@@ -69,3 +69,29 @@ def test_slip_term_by_hand_and_in_the_env():
         body.velocity = (1.0, 0.0)  # slide the whole body, feet on the ground
     *_, info = env.step(np.zeros(6))
     assert info["reward_terms"]["slip"] < still - 0.1
+
+
+def test_the_stair_ascent_pattern_steps_one_tread_up_and_blends_with_walking():
+    """The fitted curve passes within 2 degrees of its key poses; its landing foot is a 15 cm, 30 cm stair away."""
+    from exo2d.body import BodyConfig
+    from exo2d.shaping import STAIR_ASCENT, reference_clearance, stair_ascent_leg
+
+    for p, hip, knee, ankle in STAIR_ASCENT:
+        got = [math.degrees(a) for a in stair_ascent_leg(p)]
+        assert got == pytest.approx([hip, -knee, ankle], abs=2.0)
+    stairs, walking = GaitConfig(clock_hz=0.9, stair_pattern=1.0), GaitConfig(clock_hz=0.9)
+    body = BodyConfig()
+
+    def ankle_x(hip, knee, _):
+        return body.thigh_length * math.sin(hip) + body.shank_length * math.sin(hip + knee)
+
+    step = ankle_x(*reference_leg(0.0, stairs)) - ankle_x(*reference_leg(0.5, stairs))
+    assert step == pytest.approx(0.30, abs=0.02)  # one 30 cm tread
+    lift = reference_clearance(0.0, stairs, body) - reference_clearance(0.0, walking, body)
+    assert 0.12 < lift < 0.20  # the landing foot a 15 cm stair higher than walking lands it
+    half = GaitConfig(clock_hz=0.9, stair_pattern=0.5)
+    for p in np.linspace(0, 1, 7):
+        mid = [(a + b) / 2 for a, b in zip(reference_leg(p, walking), reference_leg(p, stairs))]
+        assert reference_leg(p, half) == pytest.approx(mid)
+    with pytest.raises(Exception, match="stair_pattern"):
+        GaitConfig(clock_hz=0.9, stair_pattern=1.5)
