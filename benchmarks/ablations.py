@@ -56,10 +56,12 @@ VARIANTS = {
                                                       "gait": {"clock_hz": 0.9, "imitation_weight": 10.0}}),
     "+ min speed": (600_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
                               "min_speed_mps": 0.5}),
-    "+ min speed, imitation (torque)": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
+    "+ min speed, imitation "
+    "(torque)": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
                                                   "min_speed_mps": 0.5, "switch_rule": "clock",
                                                   "gait": {"clock_hz": 0.9, "imitation_weight": 10.0}}),
-    "+ min speed, position targets": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
+    "+ min speed, position "
+    "targets": (800_000, {"reward": NO_KNEE_PENALTY, "alternate_legs": False, "flight_limit_s": 0.1,
                                                 "min_speed_mps": 0.5, "action_mode": "position"}),
     "residual 0.5 rad, moving-leg terms": (800_000, _residual(residual_range_rad=0.5, reward_leg="moving")),
     "residual 0.5 rad, moving-leg terms, imitation": (800_000, _residual(residual_range_rad=0.5, reward_leg="moving",

@@ -103,8 +103,8 @@ def main() -> None:
         print(f"ratio exo2d / BipedalWalker: {ours / theirs:.2f}x ({verdict} the floor of {SPEED_FLOOR}x)")
     split = step_breakdown(args.steps, **options)
     print(f"{exo2d.ENV_ID} per step: {split['total']:.0f} us = physics {split['physics']:.0f} us "
-          f"({EnvConfig(physics_hz=args.physics_hz).substeps} Chipmunk substeps) + resets {split['resets']:.0f} us + the rest "
-          f"{split['python']:.0f} us (Python: action, body and contact readout, reward, observation, info)")
+          f"({EnvConfig(physics_hz=args.physics_hz).substeps} Chipmunk substeps) + resets {split['resets']:.0f} us + "
+          f"the rest {split['python']:.0f} us (Python: action, body and contact readout, reward, observation, info)")
     if theirs is not None:
         print(f"the {SPEED_FLOOR}x floor is {1e6 / (SPEED_FLOOR * theirs):.0f} us a step")
 

@@ -45,7 +45,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--windows", default="32,64,128", help="window sizes (samples at 50 Hz)")
     parser.add_argument("--hop", type=float, default=har_stream.StreamConfig.hop_s, help="seconds between labels")
-    parser.add_argument("--votes", type=int, default=har_stream.StreamConfig.votes, help="majority of the last N labels")
+    parser.add_argument("--votes", type=int, default=har_stream.StreamConfig.votes, help="majority "
+                                                                                         "of the last N labels")
     parser.add_argument("--classifier", default="svm", choices=har.CLASSIFIERS)
     args = parser.parse_args()
 
@@ -71,8 +72,8 @@ def main() -> None:
         gap = 100 * (r["offline_accuracy"] - r["streaming_accuracy"])
         ok = (r["median_delay_s"] is not None and r["median_delay_s"] <= DELAY_TARGET_S and gap <= ACCURACY_GAP_POINTS
               and latency_ms < LATENCY_TARGET_MS)
-        print(f"| {size} | {r['window_s']:.2f} | {r['offline_accuracy']:.3f} | {r['streaming_accuracy']:.3f} | {gap:+.1f} "
-              f"| {r['transitions']} | {r['missed']} | {r['median_delay_s']:.2f} | {latency_ms:.3f} | "
+        print(f"| {size} | {r['window_s']:.2f} | {r['offline_accuracy']:.3f} | {r['streaming_accuracy']:.3f} | "
+              f"{gap:+.1f} | {r['transitions']} | {r['missed']} | {r['median_delay_s']:.2f} | {latency_ms:.3f} | "
               f"{'meets' if ok else 'misses'} the targets |")
     print(f"targets: median delay <= {DELAY_TARGET_S} s, streaming accuracy within {ACCURACY_GAP_POINTS:g} points "
           f"of offline, one label < {LATENCY_TARGET_MS} ms")

@@ -88,7 +88,8 @@ def main() -> None:
     parser.add_argument("--start", type=float, nargs=10, help="start vector (default: PDConfig's)")
     parser.add_argument("--seeds", type=int, default=8, help="env seeds each candidate is scored on (default: 8)")
     parser.add_argument("--stairs-mode", action="store_true", help="search the stairs-up mode on stairs instead")
-    parser.add_argument("--rise", type=float, default=0.15, help="with --stairs-mode: the stairs' rise (m; default 0.15)")
+    parser.add_argument("--rise", type=float, default=0.15, help="with --stairs-mode: the "
+                                                                 "stairs' rise (m; default 0.15)")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     if args.stairs_mode:
@@ -103,7 +104,8 @@ def main() -> None:
         value, results = score(PDConfig.from_vector(candidate), args.score, args.seeds)
         if value > best:
             current, best = candidate, value
-            print(f"{i}: score {best:.2f}  vector {np.round(current, 3).tolist()}  {[(round(d, 2), round(t, 1), f) for d, t, f in results]}",
+            print(f"{i}: score {best:.2f}  vector {np.round(current, 3).tolist()}  "
+                  f"{[(round(d, 2), round(t, 1), f) for d, t, f in results]}",
                   flush=True)
     print("best vector:", np.round(current, 3).tolist())
 

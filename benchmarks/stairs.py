@@ -26,7 +26,8 @@ def main() -> None:
     parser.add_argument("--rise", type=float, default=0.15, help="stair rise (m; default 0.15)")
     parser.add_argument("--run", type=float, default=0.30, help="stair tread (m; default 0.30)")
     parser.add_argument("--episodes", type=int, default=5)
-    parser.add_argument("--rows", default="stairs_up,stairs_down", help=f"comma-separated, of {', '.join(COMPARE_ACTIVITIES)}")
+    parser.add_argument("--rows", default="stairs_up,stairs_down", help="comma-separated, of "
+                                                                        f"{', '.join(COMPARE_ACTIVITIES)}")
     args = parser.parse_args()
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
     for model in args.models:

@@ -30,7 +30,8 @@ def main() -> None:
     for step in range(1, 11):
         obs, reward, terminated, truncated, info = env.step(np.zeros(6))
         terms = info["reward_terms"]
-        print(f"{step:>4} {info['moving_leg']:>5} " + " ".join(f"{terms[n]:>+11.2f}" for n in terms) + f" {reward:>+8.2f}")
+        print(f"{step:>4} {info['moving_leg']:>5} "
+              "" + " ".join(f"{terms[n]:>+11.2f}" for n in terms) + f" {reward:>+8.2f}")
         if terms["posture"] <= -10:
             hip, knee, ankle = env.unwrapped.biped.pose().joints[0 if info["moving_leg"] == "left" else 1]
             posture_penalties.append((step, info["moving_leg"], 1000 * (ankle[0] - knee[0])))

@@ -21,7 +21,8 @@ def main() -> None:
         path = args.out_dir / f"{policy}.gif"
         episode = render_gif(policy, path, seconds=args.seconds, seed=0)
         end = f"fell after {episode.infos[-1]['time']:.1f} s" if episode.terminated else "stood to the end"
-        print(f"{policy:>6}: return {episode.total_reward:7.1f}, distance {episode.distance:+.2f} m, {end}; wrote {path}")
+        print(f"{policy:>6}: return {episode.total_reward:7.1f}, distance "
+              f"{episode.distance:+.2f} m, {end}; wrote {path}")
 
 
 if __name__ == "__main__":

@@ -31,7 +31,8 @@ def main() -> None:
     print(f"schedule: walking {half:g} s, then stairs up {half:g} s (the terrain changes at {half:g} s)")
     for event in result.events:
         mark = "" if event.predicted == event.true else "  <- wrong"
-        print(f"  t = {event.time_s:5.2f} s: window {event.window_start_s:5.2f}-{event.time_s:5.2f} s is {event.predicted}{mark}")
+        print(f"  t = {event.time_s:5.2f} s: window {event.window_start_s:5.2f}-{event.time_s:5.2f} s "
+              f"is {event.predicted}{mark}")
     print(result.summary())
     print(f"wrote {gif}")
 

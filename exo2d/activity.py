@@ -116,20 +116,23 @@ class ActivityConfig:
                 activity, changes = entry
                 changes = tuple((str(name), float(value)) for name, value in changes)
             except (TypeError, ValueError):
-                raise Exo2DError(f"ActivityConfig.gaits: each entry is (activity, ((field, value), ...)), got {entry!r}") from None
+                raise Exo2DError("ActivityConfig.gaits: each entry is (activity, ((field, "
+                                 f"value), ...)), got {entry!r}") from None
             if activity not in ACTIVITIES:
-                raise Exo2DError(f"ActivityConfig.gaits: unknown activity {activity!r}: expected one of {', '.join(ACTIVITIES)}")
+                raise Exo2DError(f"ActivityConfig.gaits: unknown activity {activity!r}: expected "
+                                 f"one of {', '.join(ACTIVITIES)}")
             unknown = sorted({name for name, _ in changes} - gait_fields)
             if unknown:
-                raise Exo2DError(f"ActivityConfig.gaits[{activity!r}]: GaitConfig has no field {unknown[0]!r} that a mode "
-                                 f"may set (fields: {', '.join(sorted(gait_fields))})")
+                raise Exo2DError(f"ActivityConfig.gaits[{activity!r}]: GaitConfig has no field {unknown[0]!r} that a "
+                                 f"mode may set (fields: {', '.join(sorted(gait_fields))})")
             gaits.append((activity, changes))
         if len({a for a, _ in gaits}) != len(gaits):
             raise Exo2DError(f"ActivityConfig.gaits names an activity twice: {[a for a, _ in gaits]}")
         object.__setattr__(self, "gaits", tuple(gaits))
         names = [name for name, _ in self.emphasis]
         if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
-            raise Exo2DError(f"ActivityConfig.emphasis must give one Emphasis for each of {', '.join(ACTIVITIES)}, got {self.emphasis!r}")
+            raise Exo2DError("ActivityConfig.emphasis must give one Emphasis for each of "
+                             f"{', '.join(ACTIVITIES)}, got {self.emphasis!r}")
 
     @property
     def enabled(self) -> bool:

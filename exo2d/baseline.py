@@ -111,7 +111,8 @@ class PDWalker:
         names = list(observation_names)
         missing = [n for n in ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx") if n not in names]
         if missing:
-            raise Exo2DError(f"PDWalker needs an env with a gait clock (gait=GaitConfig(clock_hz=...)); missing {missing}")
+            raise Exo2DError("PDWalker needs an env with a gait clock "
+                             f"(gait=GaitConfig(clock_hz=...)); missing {missing}")
         self.config = config
         self._i = {name: names.index(name) for name in
                    ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx", "pelvis_angular_velocity", "l_foot_x", "r_foot_x")}

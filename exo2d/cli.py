@@ -127,10 +127,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"  distance {result['mean_distance_m']:.2f} m, speed {result['mean_speed_mps']:.2f} m/s, "
-          f"fall rate {result['fall_rate']:.0%}, episode {result['mean_episode_s']:.1f} s, return {result['mean_return']:.1f}")
-    print(f"  steps {result['step_frequency_hz']:.2f}/s, foot slip {100 * result['foot_slip_m_per_step']:.1f} cm per step, "
-          f"swing clearance {100 * result['swing_clearance_m']:.1f} cm")
+    print(f"  distance {result['mean_distance_m']:.2f} m, speed {result['mean_speed_mps']:.2f} m/s, fall rate "
+          f"{result['fall_rate']:.0%}, episode {result['mean_episode_s']:.1f} s, return {result['mean_return']:.1f}")
+    print(f"  steps {result['step_frequency_hz']:.2f}/s, foot slip {100 * result['foot_slip_m_per_step']:.1f} cm per "
+          f"step, swing clearance {100 * result['swing_clearance_m']:.1f} cm")
     print("  " + gait.describe_symmetry(result))
     print("  mean reward terms per step: " + ", ".join(f"{k} {v:+.2f}" for k, v in result["reward_terms"].items()))
     return 0
@@ -163,7 +163,8 @@ def _cmd_har_make_data(args: argparse.Namespace) -> int:
 
     check_folder(args.out_dir)
     paths = make_dataset(args.out_dir, subjects=args.subjects, seed=args.seed, seconds=args.seconds)
-    print(f"wrote {len(paths)} CSV files to {args.out_dir} ({args.seconds:g} s of each of 5 activities per subject, 50 Hz)")
+    print(f"wrote {len(paths)} CSV files to {args.out_dir} ({args.seconds:g} s of each of 5 "
+          "activities per subject, 50 Hz)")
     return 0
 
 
@@ -263,7 +264,8 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
         print(f"  (streamed every {stream.hop_s:g} s, a vote of {stream.votes}; the {len(shown)} changes of label:)")
     for e in shown:
         mark = "" if e.predicted == e.true else "   <- wrong"
-        print(f"  t = {e.time_s:5.2f} s  window {e.window_start_s:5.2f}-{e.time_s:5.2f} s  HAR: {e.predicted:12s} true: {e.true}{mark}")
+        print(f"  t = {e.time_s:5.2f} s  window {e.window_start_s:5.2f}-{e.time_s:5.2f} s  HAR: "
+              f"{e.predicted:12s} true: {e.true}{mark}")
     if args.gif:
         print(f"wrote {args.gif}: {result.frames} frames")
     return 0
@@ -322,10 +324,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = sub.add_parser("train", help="train a PPO policy (gamma = 1) and draw its progress",
                            description="Train a PPO policy with a preset; Ctrl-C saves and stops, --resume continues.")
-    train.add_argument("--preset", default="walk", help="case-report, walk, quick, har-walk or terrains (default: walk)")
+    train.add_argument("--preset", default="walk", help="case-report, walk, quick, har-walk "
+                                                        "or terrains (default: walk)")
     train.add_argument("--steps", type=_positive_int, help="env steps in all (default: the preset's budget)")
     train.add_argument("--seed", type=_seed, help="seed of the run (default: 0; a resumed run keeps its own)")
-    train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's; the minibatch shrinks to the rollout if it must)")
+    train.add_argument("--n-envs", type=_positive_int, help="envs stepped together (default: the preset's; the "
+                                                            "minibatch shrinks to the rollout if it must)")
     train.add_argument("--out", metavar="DIR", help="training folder (default: runs/PRESET)")
     train.add_argument("--set", action="append", metavar="FIELD=VALUE",
                        help="change one env setting of the preset, e.g. reward.c_forward=20 or min_speed_mps=null "
@@ -333,7 +337,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.add_argument("--init-from", metavar="MODEL",
-                       help="start from this policy's weights (a training folder or bundled policy) instead of random ones")
+                       help="start from this policy's weights (a training folder or bundled "
+                            "policy) instead of random ones")
     train.add_argument("--height", type=_positive_float, metavar="M",
                        help="train for a person this tall (m; the default body is 1.63 m): lengths scale")
     train.add_argument("--mass", type=_positive_float, metavar="KG",
@@ -366,15 +371,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     har_walk = sub.add_parser("har-walk", help="walk through an IMU schedule with HAR in the loop and draw it",
                               description="Replay an IMU CSV beside the walker: each window is classified when it is "
-                                          "complete and the label goes into the policy's observation; the terrain follows "
-                                          "the CSV's activity column. " + trust)
+                                          "complete and the label goes into the policy's observation; the terrain "
+                                          "follows the CSV's activity column. " + trust)
     har_walk.add_argument("schedule", metavar="SCHEDULE.csv", nargs="?", default="sample",
                           help="IMU CSV with an activity column (default: 'sample', the shipped 34 s schedule)")
     har_walk.add_argument("--policy", default="har-walk", metavar="MODEL",
                           help="a policy trained with activities (default: the bundled har-walk)")
     har_walk.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
     har_walk.add_argument("--labels", choices=("har", "truth", "none"), default="har",
-                          help="what the policy is told: the HAR prediction, the true activity, or nothing (default: har)")
+                          help="what the policy is told: the HAR prediction, the true "
+                               "activity, or nothing (default: har)")
     har_walk.add_argument("--gif", metavar="OUT.gif", help="GIF to write")
     har_walk.add_argument("--seconds", type=_positive_float, help="stop after this long (default: the whole schedule)")
     har_walk.add_argument("--frame-every", type=_positive_int, default=2, metavar="N",
@@ -386,17 +392,21 @@ def build_parser() -> argparse.ArgumentParser:
     har_walk.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     har_walk.set_defaults(func=_cmd_har_walk)
 
-    compare = sub.add_parser("compare", help="PD baseline against RL without and with HAR labels (HAR paper Tables 3-4)",
+    compare = sub.add_parser("compare", help="PD baseline against RL without and with HAR "
+                                             "labels (HAR paper Tables 3-4)",
                              description="Speed, metabolic proxy, ZMP stability margin and falls per activity, and the "
                                          "adaptation time after an activity change, for pd, rl and har-rl. " + trust)
     compare.add_argument("--episodes", type=_positive_int, default=3, help="episodes per cell (default: 3)")
     compare.add_argument("--seconds", type=_positive_float, default=10.0, help="episode length (default: 10)")
     compare.add_argument("--seed", type=_seed, default=1000, help="seed of the first episode (default: 1000)")
     compare.add_argument("--rl", default="terrains", metavar="MODEL", help="the label-free policy (default: terrains)")
-    compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told policy (default: har-walk)")
+    compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told "
+                                                                               "policy (default: har-walk)")
     compare.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
-    compare.add_argument("--stair-rise", type=float, default=0.15, metavar="M", help="rise of each stair (default: 0.15)")
-    compare.add_argument("--stair-run", type=float, default=0.30, metavar="M", help="tread of each stair (default: 0.30)")
+    compare.add_argument("--stair-rise", type=float, default=0.15, metavar="M", help="rise of "
+                                                                                     "each stair (default: 0.15)")
+    compare.add_argument("--stair-run", type=float, default=0.30, metavar="M", help="tread of "
+                                                                                    "each stair (default: 0.30)")
     compare.add_argument("--slope", type=float, default=10.0, metavar="DEG", help="incline of the slopes (default: 10)")
     compare.add_argument("--out", metavar="FILE.md", help="also write the Markdown tables here")
     compare.add_argument("--json", action="store_true", help="print the rows as JSON instead of tables")
@@ -413,10 +423,12 @@ def build_parser() -> argparse.ArgumentParser:
     make.set_defaults(func=_cmd_har_make_data)
 
     def data_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them ('sample': the shipped data)")
+        p.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them "
+                                                               "('sample': the shipped data)")
         p.add_argument("--rate", type=_positive_float, default=50.0, help="sampling rate in Hz (default: 50)")
         p.add_argument("--overlap", type=float, default=0.5, help="window overlap in [0, 1) (default: 0.5)")
-        p.add_argument("--classifier", choices=("svm", "rf"), default="svm", help="RBF SVM or random forest (default: svm)")
+        p.add_argument("--classifier", choices=("svm", "rf"), default="svm", help="RBF SVM or "
+                                                                                  "random forest (default: svm)")
         p.add_argument("--split", choices=("random", "subject"), default="random",
                        help="hold out random windows (the paper) or whole subjects (default: random)")
         p.add_argument("--seed", type=_seed, default=0)
@@ -430,9 +442,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     evaluate = har_sub.add_parser("evaluate", help="score a saved model on labelled data", description=trust)
     evaluate.add_argument("model", metavar="MODEL")
-    evaluate.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them ('sample': the shipped data)")
+    evaluate.add_argument("data", metavar="DATA", nargs="+", help="CSV files or folders of them "
+                                                                  "('sample': the shipped data)")
     evaluate.add_argument("--json", action="store_true", help="print the scores as JSON")
-    evaluate.add_argument("--trust", action="store_true", help="allow an old pickled (joblib) model (it could run code)")
+    evaluate.add_argument("--trust", action="store_true", help="allow an old pickled (joblib) "
+                                                               "model (it could run code)")
     evaluate.set_defaults(func=_cmd_har_evaluate)
 
     predict = har_sub.add_parser("predict", help="label every window of a recording", description=trust)
@@ -445,8 +459,10 @@ def build_parser() -> argparse.ArgumentParser:
     data_options(sweep)
     sweep.add_argument("--windows", type=_window_sizes, default=[64, 128, 256], help="sizes (default: 64,128,256)")
     sweep.add_argument("--hop", type=_seconds_or_zero, default=0.2,
-                       help="streaming: seconds between labels for the label-delay column (default 0.2; 0: no streaming)")
-    sweep.add_argument("--votes", type=_positive_int, default=3, help="streaming: majority of the last N labels (default 3)")
+                       help="streaming: seconds between labels for the label-delay column "
+                            "(default 0.2; 0: no streaming)")
+    sweep.add_argument("--votes", type=_positive_int, default=3, help="streaming: majority of the "
+                                                                      "last N labels (default 3)")
     sweep.set_defaults(func=_cmd_har_sweep)
     return parser
 

@@ -85,7 +85,8 @@ class CompareConfig:
 
     def __post_init__(self) -> None:
         validate(self, says={**{name: name for name in ("episodes", "seconds", "seed")},
-                             "stair_rise_m": "the stair rise (--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
+                             "stair_rise_m": "the stair rise "
+                                             "(--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
                              "slope_deg": "the slope (--slope)"})
 
 
@@ -138,7 +139,8 @@ def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk")
         policy = load_policy(model)
         if policy.env_config.activity.one_hot != told:
             want = "with" if told else "without"
-            raise Exo2DError(f"{model}: the '{name}' controller needs a policy trained {want} the activity in its observation")
+            raise Exo2DError(f"{model}: the '{name}' controller needs a policy trained {want} the "
+                             "activity in its observation")
         controllers.append(policy_controller(name, policy))
     return controllers
 
@@ -289,8 +291,9 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
             row["episodes"] = config.episodes
             rows.append(row)
             if progress:
-                progress(f"{controller.name:6s} {activity:11s} {row['speed_mps']:5.2f} m/s  {row['metabolic_j_per_kg']:5.2f} J/kg/s  "
-                         f"{row['stability_cm']:5.2f} cm  falls {row['fall_rate']:.0%}")
+                progress(f"{controller.name:6s} {activity:11s} {row['speed_mps']:5.2f} m/s  "
+                         f"{row['metabolic_j_per_kg']:5.2f} J/kg/s  {row['stability_cm']:5.2f} cm  "
+                         f"falls {row['fall_rate']:.0%}")
     return {"rows": rows, "adaptation": list(adaptation.values()), "config": asdict(config)}
 
 
@@ -313,17 +316,20 @@ def markdown_tables(result: Dict[str, Any]) -> str:
         lines.append(f"| {row['activity']} | {row['controller']} | {_cell(row['speed_mps'], row['speed_mps_std'])} | "
                      f"{_cell(row['metabolic_j_per_kg'], row['metabolic_j_per_kg_std'])} | "
                      f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {row['fall_rate']:.0%} | "
-                     f"{_percent(row.get('step_length_symmetry_pct'))} | {'yes' if row.get('step_through') else 'no'} |")
+                     f"{_percent(row.get('step_length_symmetry_pct'))} | {'yes' if row.get('step_through') else 'no'} "
+                     "|")
     change = " then ".join(f"{label} {seconds:g} s" for label, seconds in result["config"]["adaptation_schedule"])
     lines += ["", f"Adaptation ({change}):", "",
-              "| controller | adaptation time (s) | settled | fell | HAR label after the change (s) |", "|---|---|---|---|---|"]
+              "| controller | adaptation time (s) | settled | fell | HAR label "
+              "after the change (s) |", "|---|---|---|---|---|"]
     for a in result["adaptation"]:
         delay = f"{a['label_delay_s']:.2f}" if math.isfinite(a["label_delay_s"]) else "-"
         at_least = ">= " if a.get("lower_bound") and math.isfinite(a["adaptation_s"]) else ""
         lines.append(f"| {a['controller']} | {at_least}{_cell(a['adaptation_s'], a['adaptation_std_s'])} | "
                      f"{a['settled']}/{a['episodes']} | {a['fell']}/{a['episodes']} | {delay} |")
     c = result["config"]
-    lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds {c['seed']}-{c['seed'] + c['episodes'] - 1}); "
+    lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds "
+                  f"{c['seed']}-{c['seed'] + c['episodes'] - 1}); "
               "mean ± standard deviation over episodes; step length SI: the symmetry index of the left and right "
               "step lengths (0 % symmetric, 200 % a step-to gait), footfalls pooled over the episodes."]
     return "\n".join(lines)

@@ -146,10 +146,12 @@ class EnvConfig:
         ratio = self.physics_hz / self.control_hz
         if abs(ratio - round(ratio)) > 1e-9:
             raise Exo2DError(
-                f"EnvConfig.physics_hz ({self.physics_hz!r}) must be a whole multiple of control_hz ({self.control_hz!r})"
+                f"EnvConfig.physics_hz ({self.physics_hz!r}) must be a whole multiple of "
+                f"control_hz ({self.control_hz!r})"
             )
         if self.min_swing_s > self.max_swing_s:
-            raise Exo2DError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed max_swing_s ({self.max_swing_s})")
+            raise Exo2DError(f"EnvConfig.min_swing_s ({self.min_swing_s}) must not exceed "
+                             f"max_swing_s ({self.max_swing_s})")
         needs_clock = [option for option, used in (("action_mode 'residual'", self.action_mode == "residual"),
                                                    ("mirror_phase", self.mirror_phase),
                                                    ("switch_rule 'clock'", self.switch_rule == "clock")) if used]
@@ -333,7 +335,8 @@ class Exo2DEnv(gym.Env):
             known = {f.name for f in dataclasses.fields(EnvConfig)}
             unknown = sorted(set(overrides) - known)
             if unknown:
-                raise Exo2DError(f"unknown Exo2DEnv option(s) {', '.join(unknown)}; valid options: {', '.join(sorted(known))}")
+                raise Exo2DError(f"unknown Exo2DEnv option(s) {', '.join(unknown)}; valid options: "
+                                 f"{', '.join(sorted(known))}")
             config = dataclasses.replace(config, **overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise Exo2DError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
@@ -384,7 +387,8 @@ class Exo2DEnv(gym.Env):
         observation has it) and keeps its rate.
         """
         if not isinstance(gait, GaitConfig) or gait.clock_hz != self.config.gait.clock_hz:
-            raise Exo2DError(f"set_reference_gait needs a GaitConfig with clock_hz={self.config.gait.clock_hz}, got {gait!r}")
+            raise Exo2DError("set_reference_gait needs a GaitConfig with "
+                             f"clock_hz={self.config.gait.clock_hz}, got {gait!r}")
         self.config = dataclasses.replace(self.config, gait=gait)
         self._reference = self._mode_gait()  # the curriculum moves the reference at once; only modes blend
 
@@ -441,7 +445,8 @@ class Exo2DEnv(gym.Env):
             self._activity = self._label = first
             terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
         elif options and options.get("activity") is not None:
-            raise Exo2DError("reset(options={'activity': ...}) needs an env made with activity=ActivityConfig(activity=...)")
+            raise Exo2DError("reset(options={'activity': ...}) needs an env made with "
+                             "activity=ActivityConfig(activity=...)")
         self._select_reference(at_reset=True)
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -GRAVITY)

@@ -256,11 +256,11 @@ def describe_symmetry(result: Dict[str, Any]) -> str:
         return "-" if result[key] is None else f"{scale * result[key]:.{digits}f}"
 
     kind = "step-through" if result["step_through"] else "not step-through (step-to)"
-    return (f"step length L {number('step_length_left_m')} / R {number('step_length_right_m')} m "
-            f"(symmetry {number('step_length_symmetry_pct', digits=0)} %), step time symmetry "
+    return (f"step length L {number('step_length_left_m')} / R {number('step_length_right_m')} m (symmetry "
+            f"{number('step_length_symmetry_pct', digits=0)} %), step time symmetry "
             f"{number('step_time_symmetry_pct', digits=0)} %, {kind}; double support "
-            f"{number('double_support_fraction', 100, 0)} %, flight {number('flight_fraction', 100, 1)} %, "
-            f"speed CV {number('speed_cv_pct', digits=0)} % (slowest 0.2 s: {number('min_speed_ratio', 100, 0)} % of the mean)")
+            f"{number('double_support_fraction', 100, 0)} %, flight {number('flight_fraction', 100, 1)} %, speed CV "
+            f"{number('speed_cv_pct', digits=0)} % (slowest 0.2 s: {number('min_speed_ratio', 100, 0)} % of the mean)")
 
 
 def evaluate(policy, env, episodes: int = 5, seed: int = 0, seconds: float = None) -> Dict[str, Any]:

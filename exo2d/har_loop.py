@@ -87,7 +87,8 @@ class HARInTheLoop(gym.Wrapper):
             self._window = har_model.windows.window
             self._step = har_model.windows.step
             if len(recording) < self._window:
-                raise Exo2DError(f"{recording.source}: {len(recording)} samples, the HAR model's window needs {self._window}")
+                raise Exo2DError(f"{recording.source}: {len(recording)} samples, the HAR model's "
+                                 f"window needs {self._window}")
         self._streamer = None
         if stream is not None and har_model is not None:
             from .har_stream import StreamingClassifier
@@ -192,7 +193,8 @@ class HarWalkResult:
     def summary(self) -> str:
         end = "fell" if self.fell else "did not fall"
         return (f"{self.time_s:.1f} s, {self.distance_m:+.2f} m, {end}; {len(self.events)} windows classified, "
-                f"{self.label_accuracy:.0%} right; the policy was told the true activity {self.told_correct_fraction:.0%} of the time")
+                f"{self.label_accuracy:.0%} right; the policy was told the true activity "
+                f"{self.told_correct_fraction:.0%} of the time")
 
 
 def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "har", gif: Any = None,

@@ -228,7 +228,8 @@ def evaluate_streaming(recordings: Sequence[Any], window: int = 64, classifier: 
     if test is None:
         subjects = np.array(sorted(set(windows.subjects.tolist())), dtype=object)
         if len(subjects) < 2:
-            raise Exo2DError(f"a subject-wise streaming evaluation needs at least 2 subjects, the data has {len(subjects)}")
+            raise Exo2DError("a subject-wise streaming evaluation needs at least 2 subjects, "
+                             f"the data has {len(subjects)}")
         groups = GroupKFold(n_splits=min(folds, len(subjects))).split(subjects, groups=subjects)
         plan = []
         for train_index, test_index in groups:

@@ -119,7 +119,8 @@ def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None,
         net_arch = [int(n) for n in info["ppo"]["net_arch"]]
         log_std_init = float(info["ppo"].get("log_std_init", 0.0))
     except FileNotFoundError:
-        raise Exo2DError(f"{folder}: no {PRESET_FILE} beside {MODEL_FILE}: not a folder written by 'exo2d train'") from None
+        raise Exo2DError(f"{folder}: no {PRESET_FILE} beside {MODEL_FILE}: not a "
+                         "folder written by 'exo2d train'") from None
     except (ValueError, KeyError, TypeError) as exc:
         raise Exo2DError(f"{folder / PRESET_FILE}: not a valid exo2d training record ({exc})") from None
     config = env_config if env_config is not None else trained_config

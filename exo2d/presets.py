@@ -57,7 +57,8 @@ class PPOConfig:
     def __post_init__(self) -> None:
         validate(self, says={f.name: f.name for f in dataclasses.fields(self)})
         if self.batch_size > self.n_envs * self.n_steps:
-            raise Exo2DError(f"batch_size ({self.batch_size}) must not exceed n_envs * n_steps ({self.n_envs * self.n_steps})")
+            raise Exo2DError(f"batch_size ({self.batch_size}) must not exceed n_envs * n_steps "
+                             f"({self.n_envs * self.n_steps})")
 
 
 @dataclass(frozen=True)
@@ -89,7 +90,8 @@ class GaitSchedule:
     def __post_init__(self) -> None:
         validate(self)
         if self.end_steps <= self.start_steps:
-            raise Exo2DError(f"GaitSchedule.end_steps ({self.end_steps}) must be after start_steps ({self.start_steps})")
+            raise Exo2DError(f"GaitSchedule.end_steps ({self.end_steps}) must be after "
+                             f"start_steps ({self.start_steps})")
         gait_fields = {f.name for f in dataclasses.fields(GaitConfig)} - {"clock_hz"}
         for name, value in self.target:
             if name not in gait_fields:
@@ -200,7 +202,8 @@ def with_settings(preset: Preset, settings: Sequence[str]) -> Preset:
                 raise Exo2DError(f"--set {key}: EnvConfig.{name} has no fields of its own")
             fields = {f.name for f in dataclasses.fields(kind)}
             if sub not in fields:
-                raise Exo2DError(f"--set {key}: {kind.__name__} has no field {sub!r} (fields: {', '.join(sorted(fields))})")
+                raise Exo2DError(f"--set {key}: {kind.__name__} has no field {sub!r} (fields: "
+                                 f"{', '.join(sorted(fields))})")
             current = env.get(name, {})
             current = dataclasses.asdict(current) if dataclasses.is_dataclass(current) else dict(current)
             env[name] = {**current, sub: value}
@@ -242,8 +245,8 @@ WALK_CHANGES: Tuple[Change, ...] = (
            "joint-angle targets, a lopsided lunge (one leg stepping, the other dragged); offsets of 0.5 rad "
            "let a foot drag (slip 18-20 cm a step); 0.15 rad had walked 1 m when stopped at 365k steps"),
     Change("all six joints are actuated and the moving leg follows the gait clock",
-           "the reference moves the stance leg too (the stance hip carries the trunk over the foot), which "
-           "spring-held stance joints cannot do: with the stance leg on springs, walk fell in every evaluation episode"),
+           "the reference moves the stance leg too (the stance hip carries the trunk over the foot), which spring-held "
+           "stance joints cannot do: with the stance leg on springs, walk fell in every evaluation episode"),
     Change("the case report's terms are evaluated on the stance leg, and its -10 'foot ahead of knee' is 0",
            "on the swing leg, R_foot and R_knee pay for keeping the swing foot low, and the -10 fires in every "
            "normal swing and heel strike, where the knee extends before the foot lands. Measured: faster learning "

@@ -231,7 +231,8 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
     source_names = list(trained.info["observation_names"])
     missing = [name for name in source_names if name not in env_names]
     if missing:
-        raise Exo2DError(f"{source}: cannot start from this policy: this env has no {', '.join(missing)} in its observation")
+        raise Exo2DError(f"{source}: cannot start from this policy: this env has no "
+                         f"{', '.join(missing)} in its observation")
     index = [env_names.index(name) for name in source_names]
     target = model.policy.state_dict()
     for key, value in trained.model.policy.state_dict().items():
@@ -348,7 +349,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         if info["preset"] != preset.name:
             raise Exo2DError(f"{folder} was trained with preset {info['preset']!r}, not {preset.name!r}")
         if seed is not None and seed != info["seed"]:
-            raise Exo2DError(f"{folder} was trained with seed {info['seed']}: a resumed run keeps it (leave out --seed)")
+            raise Exo2DError(f"{folder} was trained with seed {info['seed']}: a resumed run "
+                             "keeps it (leave out --seed)")
         if n_envs is not None and n_envs != info["ppo"]["n_envs"]:
             raise Exo2DError(f"{folder} was trained with {info['ppo']['n_envs']} envs: a resumed run keeps them "
                              f"(leave out --n-envs)")
@@ -464,7 +466,8 @@ def _last_wall(folder: Path) -> float:
 
 def _write_outputs(folder: Path, checkpoints: List[Dict[str, Any]], preset: Preset) -> None:
     if (folder / "progress.csv").exists():
-        learning_curve(folder / "progress.csv", folder / "learning_curve.png", title=f"exo2d train --preset {preset.name}")
+        learning_curve(folder / "progress.csv", folder / "learning_curve.png", title="exo2d "
+                                                                                     f"train --preset {preset.name}")
     frames = [frame for c in checkpoints for frame in c["frames"]]
     if not frames:  # resumed runs: rebuild the montage from the checkpoints' GIFs on disk
         frames = _frames_from_gifs(sorted((folder / "checkpoints").glob("steps_*/rollout.gif")))

@@ -89,7 +89,8 @@ def main() -> int:
         tmp.replace(path)
         print(f"wrote {path.relative_to(ROOT)}")
     if stale:
-        print("out of date (run python scripts/make_notebooks.py): " + ", ".join(str(p.relative_to(ROOT)) for p in stale))
+        print("out of date (run python scripts/make_notebooks.py): "
+              "" + ", ".join(str(p.relative_to(ROOT)) for p in stale))
         return 1
     return 0
 

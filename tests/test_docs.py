@@ -61,7 +61,8 @@ def solutions(page: Path):
     """The code of the collapsed solutions (``??? success "Solution"``): indented ```python blocks."""
     import textwrap
 
-    return [textwrap.dedent(code) for code in re.findall(r"^    ```python\n(.*?)^    ```", page.read_text(), flags=re.S | re.M)]
+    return [textwrap.dedent(code) for code in re.findall(r"^    ```python\n(.*?)^   "
+                                                         r" ```", page.read_text(), flags=re.S | re.M)]
 
 
 PAGES_WITH_SOLUTIONS = [page for page in PAGES if solutions(page)]

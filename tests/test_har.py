@@ -155,7 +155,8 @@ def test_empty_label_and_ragged_row_are_named(tmp_path):
 
 def test_too_few_samples_for_one_window(tmp_path):
     path = bad(tmp_path, rows_of(100) + rows_of(100, "stairs_up", start=100))
-    with pytest.raises(Exo2DError, match=r"bad\.csv: too few samples for one window: .* 100 samples, a window needs 128"):
+    with pytest.raises(Exo2DError, match=r"bad\.csv: too few samples for one window: .* 100 "
+                                         r"samples, a window needs 128"):
         har.segment([har.read_csv(path)])
 
 
@@ -173,7 +174,8 @@ def test_missing_files_and_empty_folders(tmp_path):
 def test_a_label_the_model_does_not_know(tmp_path, windows):
     model = har.train_model(windows, "rf", config=FAST)
     path = write_csv(tmp_path / "jog.csv", rows_of(200, "walking") + rows_of(200, "jogging", start=200))
-    with pytest.raises(Exo2DError, match=r"jog\.csv: row 201 \(line 202\), column activity: 'jogging' is not an activity this model knows"):
+    with pytest.raises(Exo2DError, match=r"jog\.csv: row 201 \(line 202\), column activity: 'jogging' is not an "
+                                         r"activity this model knows"):
         har.evaluate_model(model, [har.read_csv(path)])
 
 
@@ -444,8 +446,10 @@ def test_a_blank_last_line_is_not_a_row(tmp_path):
 
 
 @pytest.mark.parametrize("change, message", [
-    (lambda rows: rows[3].__setitem__(4, "1e160"), r"row 4 \(line 5\), column acc_y: '1e160', expected a number within \+-1e\+06"),
-    (lambda rows: rows[6].__setitem__(0, rows[5][0]), r"row 7 \(line 8\), column time: '0.10', expected a time after the previous row's 0.10"),
+    (lambda rows: rows[3].__setitem__(4, "1e160"), r"row 4 \(line 5\), column acc_y: '1e160', expected "
+                                                   r"a number within \+-1e\+06"),
+    (lambda rows: rows[6].__setitem__(0, rows[5][0]), r"row 7 \(line 8\), column time: '0.10', expected a time "
+                                                      r"after the previous row's 0.10"),
     (lambda rows: rows.reverse(), r"row 2 \(line 3\), column time: .* \(times must increase\)"),
 ])
 def test_bad_values_are_named_by_file_row_and_column(tmp_path, change, message):

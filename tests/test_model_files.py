@@ -112,7 +112,8 @@ def test_statistics_round_trip_and_normalise_as_vecnormalize_does(tmp_path):
     ("not json", "not JSON observation statistics"),
     ('{"format": "something else"}', "not exo2d observation statistics"),
     ('{"format": "exo2d-observation-statistics", "obs": {"mean": [0, 1], "var": [1]}}', "obs.var must be a list of 2"),
-    ('{"format": "exo2d-observation-statistics", "obs": {"mean": [0], "var": [-1], "count": 1}}', "obs.var must be >= 0"),
+    ('{"format": "exo2d-observation-statistics", "obs": {"mean": [0], "var": '
+     '[-1], "count": 1}}', "obs.var must be >= 0"),
 ])
 def test_bad_statistics_name_the_problem(tmp_path, text, message):
     (tmp_path / "normalize.json").write_text(text)

@@ -94,7 +94,8 @@ def test_a_policy_of_another_observation_layout_is_refused(tmp_path, trained):
     info = json.loads((folder / "preset.json").read_text())
     info["observation_names"] = info["observation_names"][:29] + ["activity_walk"] + info["observation_names"][29:]
     (other / "preset.json").write_text(json.dumps(info))
-    with pytest.raises(Exo2DError, match="another observation layout: entry 29 is 'activity_walk' there and 'l_foot_contact'"):
+    with pytest.raises(Exo2DError, match="another observation layout: entry 29 is 'activity_walk' "
+                                         "there and 'l_foot_contact'"):
         load_policy(other)
 
 
@@ -106,7 +107,8 @@ def test_a_model_for_another_env_is_refused(tmp_path, trained):
     other.mkdir()
     PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64, device="cpu").save(other / "policy.zip")
     (other / "preset.json").write_text((folder / "preset.json").read_text())
-    with pytest.raises(Exo2DError, match=r"do not fit a policy of 34 observations, 6 actions.*action_net.bias is \(1,\) in the file, \(6,\) here"):
+    with pytest.raises(Exo2DError, match=r"do not fit a policy of 34 observations, 6 actions.*action_net.bias is "
+                                         r"\(1,\) in the file, \(6,\) here"):
         load_policy(other)
 
 

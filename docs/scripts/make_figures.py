@@ -63,7 +63,8 @@ def reward_gallery(path: Path) -> None:
     from exo2d.poses import draw_pose, pose_terms
 
     scored = sorted(GALLERY, key=lambda item: -pose_terms(item[1])[0].total)
-    frames = [draw_pose(angles, caption=f"{caption}: R = {pose_terms(angles)[0].total:+.1f}") for caption, angles in scored]
+    frames = [draw_pose(angles, caption=f"{caption}: R = "
+                                        f"{pose_terms(angles)[0].total:+.1f}") for caption, angles in scored]
     h, w, _ = frames[0].shape
     columns = 2
     rows = (len(frames) + columns - 1) // columns
@@ -129,7 +130,8 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--train", action="store_true", help="also train 'quick' for the learning curve and montage")
-    parser.add_argument("--runs", type=Path, default=Path("runs/docs"), help="where --train trains (default: runs/docs)")
+    parser.add_argument("--runs", type=Path, default=Path("runs/docs"), help="where --train "
+                                                                             "trains (default: runs/docs)")
     args = parser.parse_args()
     IMAGES.mkdir(parents=True, exist_ok=True)
     standing_frame(IMAGES / "standing.png")

@@ -76,13 +76,15 @@ def read_csv(path: PathLike, rate_hz: float = 50.0, require_activity: bool = Tru
     required = list(CHANNELS) + (["activity"] if require_activity else [])
     missing = [name for name in required if name not in header]
     if missing:
-        raise Exo2DError(f"{path}: missing column(s) {', '.join(missing)} (the header has: {', '.join(header) or 'nothing'})")
+        raise Exo2DError(f"{path}: missing column(s) {', '.join(missing)} (the header has: "
+                         f"{', '.join(header) or 'nothing'})")
     body = rows[1:]
     if not body:
         raise Exo2DError(f"{path}: no data rows after the header")
     for number, row in enumerate(body, start=1):
         if len(row) != len(header):
-            raise Exo2DError(f"{path}: row {number} (line {number + 1}) has {len(row)} values, expected {len(header)} like the header")
+            raise Exo2DError(f"{path}: row {number} (line {number + 1}) has {len(row)} values, expected "
+                             f"{len(header)} like the header")
     columns = {name: [row[i] for row in body] for i, name in enumerate(header)}
 
     def numeric(name: str) -> np.ndarray:

@@ -24,7 +24,8 @@ def sweep_table(rows: Sequence[Dict[str, float]]) -> str:
     lines = [head, "|---" * head.count(" |") + "|"]
     for r in rows:
         line = (f"| {r['window']} | {r['seconds']:.2f} | {r['accuracy']:.3f} | {r['cv_mean']:.3f} +- {r['cv_std']:.3f} "
-                f"| {r['test_windows']} | {r['processing_s']:.4f} +- {r['processing_std_s']:.4f} | {r['ms_per_window']:.3f} |")
+                f"| {r['test_windows']} | {r['processing_s']:.4f} +- {r['processing_std_s']:.4f} | "
+                f"{r['ms_per_window']:.3f} |")
         if streamed:
             delay = r["median_delay_s"]
             delay_text = "never" if delay is None or delay == math.inf else f"{delay:.2f}"
