@@ -47,7 +47,8 @@ def steps_per_second(env_id: str, steps: int, seed: int = 0, **options) -> tuple
 
 
 def step_breakdown(steps: int, seed: int = 0, **options) -> dict:
-    """Microseconds per step of exo2d/Exo2D-v0: all of it, Chipmunk's physics substeps, and resets (spread over the steps).
+    """Microseconds per step of exo2d/Exo2D-v0: all of it, Chipmunk's physics substeps, and resets (spread over
+    the steps).
 
     The same loop as ``steps_per_second``, with the env's ``SpaceStepper.step``
     and ``reset`` timed (a separate run: the timers cost a little).

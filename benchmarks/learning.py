@@ -53,7 +53,8 @@ def baseline_fps(steps: int = 20_000) -> float:
 
 
 def ppo_fps(folder: Path) -> float:
-    """PPO's steps per second: the median over rollouts in ``progress.csv`` (a checkpoint's GIF makes its rollout an outlier)."""
+    """PPO's steps per second: the median over rollouts in ``progress.csv`` (a checkpoint's GIF makes its rollout an
+    outlier)."""
     with open(folder / "progress.csv") as handle:
         return statistics.median(float(r["fps"]) for r in csv.DictReader(handle))
 

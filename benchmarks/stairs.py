@@ -33,7 +33,8 @@ def main() -> None:
     for model in args.models:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
-            runs = [_episode_metrics(_run(controller, row, 10.0, config.seed + k, config)[0]) for k in range(args.episodes)]
+            runs = [_episode_metrics(_run(controller, row, 10.0, config.seed + k, config)[0])
+                    for k in range(args.episodes)]
             distances = [r["distance_m"] for r in runs]
             print(f"{model}  {row} ({args.rise:g} m stairs): falls {np.mean([r['fell'] for r in runs]):.0%}, "
                   f"speed {np.mean([r['speed_mps'] for r in runs]):.2f} m/s, distance {np.mean(distances):.2f} m "

@@ -41,7 +41,8 @@ def main() -> None:
               f"{episode.distance:+.2f} m in {last['time']:.1f} s: {end}")
     small = BodyConfig.for_person(1.45, 45, base=walker.env_config.body)
     run = args.out_dir / "walk-small"
-    result = train("walk", run, steps=args.steps, seed=0, body=small, init_from="walk", progress_bar=False, checkpoints=1)
+    result = train("walk", run, steps=args.steps, seed=0, body=small, init_from="walk", progress_bar=False,
+                   checkpoints=1)
     episode = walk_in(load_policy(run), small)
     print(f"after {result.steps:,} steps of fine-tuning for the 1.45 m body: {episode.distance:+.2f} m in "
           f"{episode.infos[-1]['time']:.1f} s")

@@ -92,7 +92,8 @@ class ActivityConfig:
     """None, one of ``ACTIVITIES``, or "random"."""
     in_observation: Switch = True
     """Append the activity as a one-hot to the observation (the HAR paper's "HAR labels as input")."""
-    choices: Annotated[Tuple[str, ...], Names(ACTIVITIES, nonempty=True)] = ("walk", "stairs_up", "stairs_down", "slope")
+    choices: Annotated[Tuple[str, ...], Names(ACTIVITIES, nonempty=True)] = ("walk", "stairs_up", "stairs_down",
+                                                                             "slope")
     """Activities "random" draws from."""
     period_s: NonNegative = 6.0
     """With "random": seconds between activity changes (0: one activity per episode)."""

@@ -89,7 +89,8 @@ class PDConfig:
 
 
 def pd_env_options(config: PDConfig = PDConfig()) -> Dict[str, Any]:
-    """``EnvConfig`` overrides of the env the PD baseline runs in (reference-relative joint targets, all joints driven)."""
+    """``EnvConfig`` overrides of the env the PD baseline runs in (reference-relative joint targets, all joints
+    driven)."""
     return {
         "action_mode": "residual",
         "residual_range_rad": config.residual_range_rad,
@@ -107,7 +108,8 @@ class PDWalker:
     and the pelvis tilt, speed and the stance ankle's position the feedback.
     """
 
-    def __init__(self, observation_names: Sequence[str], control_hz: float = 30.0, config: PDConfig = PDConfig()) -> None:
+    def __init__(self, observation_names: Sequence[str], control_hz: float = 30.0,
+                 config: PDConfig = PDConfig()) -> None:
         names = list(observation_names)
         missing = [n for n in ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx") if n not in names]
         if missing:
@@ -115,7 +117,8 @@ class PDWalker:
                              f"(gait=GaitConfig(clock_hz=...)); missing {missing}")
         self.config = config
         self._i = {name: names.index(name) for name in
-                   ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx", "pelvis_angular_velocity", "l_foot_x", "r_foot_x")}
+                   ("clock_sin", "clock_cos", "pelvis_angle", "pelvis_vx", "pelvis_angular_velocity", "l_foot_x",
+                    "r_foot_x")}
         self._phase_step = config.clock_hz / control_hz
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
@@ -128,7 +131,8 @@ class PDWalker:
         error = speed - c.target_speed_mps
         offsets = np.zeros(6)
         offsets[3 * swing] = c.swing_hip_speed_gain * error + c.swing_hip_distance_gain * behind + c.swing_hip_offset
-        offsets[3 * stance] = (c.stance_hip_pitch_gain * tilt + c.stance_hip_pitch_rate_gain * float(obs[i["pelvis_angular_velocity"]])
+        pitch_rate = float(obs[i["pelvis_angular_velocity"]])
+        offsets[3 * stance] = (c.stance_hip_pitch_gain * tilt + c.stance_hip_pitch_rate_gain * pitch_rate
                                + c.stance_hip_offset)
         offsets[3 * stance + 2] = c.stance_ankle_speed_gain * error + c.stance_ankle_offset
         return np.clip(offsets / c.residual_range_rad, -1.0, 1.0).astype(np.float32)

@@ -48,7 +48,8 @@ class BodyReader:
     def __init__(self, space: pymunk.Space, bodies: Sequence[pymunk.Body]) -> None:
         self.space = space
         self.bodies = list(bodies)
-        self._iterate: Optional[Callable[[], None]] = None  # set by _setup_batch: one Chipmunk call filling the batch buffer
+        # set by _setup_batch: one Chipmunk call filling the batch buffer
+        self._iterate: Optional[Callable[[], None]] = None
         if _lib is not None and BodyReader._verified is not False:
             try:
                 self._setup_batch()
@@ -72,7 +73,8 @@ class BodyReader:
         flags = fields.BODY_ID | fields.POSITION | fields.ANGLE | fields.VELOCITY | fields.ANGULAR_VELOCITY
         layout = pb.get_body_layout(flags)
         columns = np.array([layout[fields.POSITION][0], layout[fields.POSITION][0] + 1, layout[fields.ANGLE][0],
-                            layout[fields.VELOCITY][0], layout[fields.VELOCITY][0] + 1, layout[fields.ANGULAR_VELOCITY][0]])
+                            layout[fields.VELOCITY][0], layout[fields.VELOCITY][0] + 1,
+                            layout[fields.ANGULAR_VELOCITY][0]])
         return flags, layout.float_stride, layout.int_stride, layout[fields.BODY_ID][0], columns
 
     def _setup_batch(self) -> None:
@@ -233,7 +235,8 @@ class FastBiped(Biped):
 
 
 def biped_class() -> type:
-    """The body the env builds: ``FastBiped``, or the plain ``Biped`` when ``FAST`` is False or Pymunk has no cffi lib."""
+    """The body the env builds: ``FastBiped``, or the plain ``Biped`` when ``FAST`` is False or Pymunk has no cffi
+    lib."""
     return FastBiped if FAST and _lib is not None else Biped
 
 

@@ -318,7 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"exo2d {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    model_help = "a training folder (or its policy.zip), a bundled policy (walk, case-report, har-walk, terrains), or random / zero"
+    model_help = ("a training folder (or its policy.zip), a bundled policy (walk, case-report, har-walk, terrains), "
+                  "or random / zero")
     trust = ("Model files run no code when loaded; files saved by an older exo2d are pickles, which could, and "
              "load only with --trust.")
 

@@ -312,7 +312,8 @@ def markdown_tables(result: Dict[str, Any]) -> str:
     lines = ["| activity | controller | speed (m/s) | metabolic proxy (J/kg/s) | stability (cm) | falls "
              "| step length SI (%) | step-through |",
              "|---|---|---|---|---|---|---|---|"]
-    for row in sorted(result["rows"], key=lambda r: (COMPARE_ACTIVITIES.index(r["activity"]), CONTROLLERS.index(r["controller"]))):
+    for row in sorted(result["rows"], key=lambda r: (COMPARE_ACTIVITIES.index(r["activity"]),
+                                                     CONTROLLERS.index(r["controller"]))):
         lines.append(f"| {row['activity']} | {row['controller']} | {_cell(row['speed_mps'], row['speed_mps_std'])} | "
                      f"{_cell(row['metabolic_j_per_kg'], row['metabolic_j_per_kg_std'])} | "
                      f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {row['fall_rate']:.0%} | "

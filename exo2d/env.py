@@ -89,7 +89,8 @@ class EnvConfig:
     first_moving_leg: Annotated[str, OneOf(LEGS)] = "left"
     """The leg driven by the first action of an episode."""
     stance_stiffness: Annotated[Tuple[float, float, float], PER_JOINT] = (600.0, 600.0, 150.0)
-    """Springs (hip, knee, ankle; N m/rad) holding the stance leg at its angles from the moment it became the stance leg."""
+    """Springs (hip, knee, ankle; N m/rad) holding the stance leg at its angles from the moment it became the stance
+    leg."""
     stance_damping: Annotated[Tuple[float, float, float], PER_JOINT] = (30.0, 30.0, 5.0)
     """Damping of those springs (hip, knee, ankle; N m s/rad)."""
     stance_actuated: Annotated[Tuple[str, ...], Names(JOINTS)] = ()
@@ -262,8 +263,8 @@ class Exo2DEnv(gym.Env):
 
     | index | entries |
     |---|---|
-    | 0-11 | hip, knee, foot (ankle) x and y of the left then the right leg, relative to the pelvis centre (m): the paper's state, eq. (1) |
-    | 12-16 | pelvis height (m, 0 = standing hip height), pelvis angle (rad), velocity x and y (m/s), angular velocity (rad/s) |
+    | 0-11 | hip, knee, foot (ankle) x and y, left leg then right, from the pelvis centre (m): the paper's state (1) |
+    | 12-16 | pelvis height (m, 0 = standing hip height), angle (rad), velocity x, y (m/s), angular velocity (rad/s) |
     | 17-22 | joint angles (rad), action order |
     | 23-28 | joint angular velocities (rad/s), action order |
     | 29-30 | foot contacts (1 touching the ground, 0 not), left and right |
@@ -393,7 +394,8 @@ class Exo2DEnv(gym.Env):
         self._reference = self._mode_gait()  # the curriculum moves the reference at once; only modes blend
 
     def _mode_gait(self) -> GaitConfig:
-        """The reference gait of the current label: the env's gait with the label's mode on top (``ActivityConfig.gaits``)."""
+        """The reference gait of the current label: the env's gait with the label's mode on top
+        (``ActivityConfig.gaits``)."""
         changes = self.config.activity.gait_changes_of(self._label)
         return dataclasses.replace(self.config.gait, **dict(changes)) if changes else self.config.gait
 
@@ -426,7 +428,8 @@ class Exo2DEnv(gym.Env):
 
     # -- Gymnasium API -----------------------------------------------------------------------
 
-    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
         super().reset(seed=seed)
         c = self.config
         noise = c.reset_noise_rad
@@ -465,7 +468,8 @@ class Exo2DEnv(gym.Env):
         self._world_soles = self.biped.sole_heights(self._state)
         if c.alternate_legs:
             stance = 1 - self._moving
-            self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness, self._stance_damping)
+            self.biped.hold(stance, self._state.joint_angles[3 * stance: 3 * stance + 3], self._stance_stiffness,
+                            self._stance_damping)
         self._set_positions(self._state)
         self._read_contacts()
         self._measures: Dict[str, float] = {}
@@ -552,7 +556,8 @@ class Exo2DEnv(gym.Env):
         return self.config.activity.emphasis_of(self._activity) if self._activity is not None else None
 
     def _actuate(self, action: List[float], moving: int) -> None:
-        """Turn the action into motor torques or servo rates (plain floats: numpy's per-call cost outweighs six numbers)."""
+        """Turn the action into motor torques or servo rates (plain floats: numpy's per-call cost outweighs six
+        numbers)."""
         c = self.config
         if self._mirrored:  # the policy saw the mirrored body: its first half is for the right leg
             action = action[3:] + action[:3]
@@ -695,7 +700,8 @@ class Exo2DEnv(gym.Env):
 
     def _sole_heights(self) -> np.ndarray:
         """Height of each sole's lowest point above the ground under its ankle (m)."""
-        return np.array([sole - self.course.height_at(leg[2][0]) for sole, leg in zip(self._world_soles, self._state.joints)])
+        return np.array([sole - self.course.height_at(leg[2][0])
+                         for sole, leg in zip(self._world_soles, self._state.joints)])
 
     def _read_contacts(self) -> None:
         """Which feet touch the ground, and how fast they slip there."""

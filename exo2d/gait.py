@@ -137,7 +137,8 @@ def gait_stats(infos: Sequence[Dict[str, Any]], rewards: Sequence[float], termin
     start = int(np.searchsorted(times, SPEED_SETTLE_S - 1e-9))
     ends = np.arange(start + window, len(infos), window)
     speeds = ((distance[ends] - distance[ends - window]) / (times[ends] - times[ends - window])).tolist()
-    terms = {name: float(np.mean([info["reward_terms"].get(name, 0.0) for info in infos])) for name in infos[0]["reward_terms"]}
+    names = infos[0]["reward_terms"]
+    terms = {name: float(np.mean([info["reward_terms"].get(name, 0.0) for info in infos])) for name in names}
     return GaitStats(
         distance_m=float(infos[-1]["distance"]),
         seconds=float(infos[-1]["time"]),
@@ -191,7 +192,8 @@ def symmetry_measures(stats: Sequence[GaitStats]) -> Dict[str, Any]:
 def summarize(stats: Sequence[GaitStats]) -> Dict[str, Any]:
     """Means over episodes, with the keys ``exo2d evaluate --json`` prints."""
     n = len(stats)
-    terms = {name: float(np.mean([s.reward_terms.get(name, 0.0) for s in stats])) for name in (stats[0].reward_terms if n else TERM_NAMES)}
+    names = stats[0].reward_terms if n else TERM_NAMES
+    terms = {name: float(np.mean([s.reward_terms.get(name, 0.0) for s in stats])) for name in names}
     total_steps = sum(s.steps for s in stats)
     total_time = sum(s.seconds for s in stats)
     clearances = [c for s in stats for c in s.clearances_m]

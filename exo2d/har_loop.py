@@ -137,7 +137,8 @@ class HARInTheLoop(gym.Wrapper):
                 start = self._next_window * self._step
                 last = start + self._window - 1
                 predicted = str(self.har_model.predict_windows(self.recording.signals[start:last + 1])[0])
-                new_events.append(LabelEvent(t, float(self._times[start]), predicted, str(self.recording.activities[last])))
+                new_events.append(LabelEvent(t, float(self._times[start]), predicted,
+                                             str(self.recording.activities[last])))
                 self._told = activity_of_label(predicted)
                 self._next_window += 1
         elif self.labels == "truth":
@@ -201,8 +202,9 @@ def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "
              seed: int = 0, seconds: Optional[float] = None, frame_every: int = 2, stream: Any = None) -> HarWalkResult:
     """Walk ``policy`` (a ``TrainedPolicy`` made with activities) through ``recording``'s schedule with HAR in the loop.
 
-    ``stream`` (an ``exo2d.har_stream.StreamConfig``) streams the labels as in ``HARInTheLoop``. With ``gif``, draws every ``frame_every``-th step (terrain, walker, true and
-    told activity) and writes the GIF there.
+    ``stream`` (an ``exo2d.har_stream.StreamConfig``) streams the labels as in
+    ``HARInTheLoop``. With ``gif``, draws every ``frame_every``-th step (terrain,
+    walker, true and told activity) and writes the GIF there.
     """
     from .env import Exo2DEnv
 

@@ -301,7 +301,8 @@ def make_schedule(path: Union[str, os.PathLike], schedule: Sequence[Tuple[str, f
     with open(tmp, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["time", "subject", "activity", *CHANNELS])
-        for time, name, activity, row in zip(recording.times, recording.subjects, recording.activities, recording.signals):
+        for time, name, activity, row in zip(recording.times, recording.subjects, recording.activities,
+                                             recording.signals):
             writer.writerow([f"{time:.3f}", name, activity, *(f"{v:.4f}" for v in row)])
     os.replace(tmp, path)
     return path

@@ -72,7 +72,8 @@ class ObservationNormalizer:
 def statistics_dict(normalizer: Any) -> Dict[str, Any]:
     """VecNormalize's (or an ``ObservationNormalizer``'s) statistics as plain JSON values."""
     def rms(stats: Any) -> Dict[str, Any]:  # .tolist(): a list for the observation, a number for the return
-        return {"mean": np.asarray(stats.mean).tolist(), "var": np.asarray(stats.var).tolist(), "count": float(stats.count)}
+        return {"mean": np.asarray(stats.mean).tolist(), "var": np.asarray(stats.var).tolist(),
+                "count": float(stats.count)}
 
     return {
         "format": STATISTICS_FORMAT, "version": 1,
@@ -124,7 +125,8 @@ def load_statistics(path: PathLike) -> ObservationNormalizer:
     if not all(math.isfinite(v) and v >= 0 for v in numbers.values()):
         raise Exo2DError(f"{path}: clip_obs, clip_reward, epsilon and gamma must be finite numbers >= 0")
     return ObservationNormalizer(RunningStatistics(mean, var, float(data["obs"]["count"])), ret_rms=ret,
-                                 norm_obs=bool(data.get("norm_obs", True)), norm_reward=bool(data.get("norm_reward", True)),
+                                 norm_obs=bool(data.get("norm_obs", True)),
+                                 norm_reward=bool(data.get("norm_reward", True)),
                                  **numbers)
 
 

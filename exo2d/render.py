@@ -54,7 +54,8 @@ class BipedRenderer:
         fps: frame rate of the window in human mode.
     """
 
-    def __init__(self, width: int = 400, height: int = 300, view_width: float = 2.4, human: bool = False, fps: float = 30.0) -> None:
+    def __init__(self, width: int = 400, height: int = 300, view_width: float = 2.4, human: bool = False,
+                 fps: float = 30.0) -> None:
         if width < 64 or height < 64:
             raise Exo2DError(f"frame size must be at least 64 x 64 pixels, got {width} x {height}")
         if not view_width > 0:
@@ -98,7 +99,8 @@ class BipedRenderer:
             self._window = (window, window_ax.imshow(np.zeros((self.height, self.width, 3), np.uint8)))
             plt.show(block=False)
 
-    def draw(self, pose: Pose, terrain: Union[Course, Terrain], terms: Optional[Mapping[str, float]] = None, caption: str = "") -> np.ndarray:
+    def draw(self, pose: Pose, terrain: Union[Course, Terrain], terms: Optional[Mapping[str, float]] = None,
+             caption: str = "") -> np.ndarray:
         """Draw one frame and return it as an (height, width, 3) uint8 array.
 
         ``terms`` (a ``RewardTerms`` or a dict of terms) fills the reward overlay,
@@ -112,7 +114,8 @@ class BipedRenderer:
         self.ax.set_ylim(bottom, bottom + self.view_height)
         profile = terrain.profile(x0 - 1.0, x1 + 1.0)
         self._ground.set_data(profile[:, 0], profile[:, 1])
-        ticks = np.arange(np.ceil(x0 / GROUND_TICK_SPACING), np.floor(x1 / GROUND_TICK_SPACING) + 1) * GROUND_TICK_SPACING
+        ticks = np.arange(np.ceil(x0 / GROUND_TICK_SPACING),
+                          np.floor(x1 / GROUND_TICK_SPACING) + 1) * GROUND_TICK_SPACING
         self._ticks.set_data(ticks, [terrain.height_at(float(x)) - 0.02 for x in ticks])
         self._pelvis.set_xy(pose.pelvis)
         for leg in range(2):

@@ -68,10 +68,12 @@ class GaitConfig:
         return self.clock_hz > 0
 
 
-STAIRS_UP_GAIT: Tuple[Tuple[str, float], ...] = (("swing_hip_deg", 20.0), ("landing_knee_deg", 45.0), ("swing_knee_deg", 75.0))
+STAIRS_UP_GAIT: Tuple[Tuple[str, float], ...] = (("swing_hip_deg", 20.0), ("landing_knee_deg", 45.0),
+                                                 ("swing_knee_deg", 75.0))
 """The stairs-up mode's reference (``ActivityConfig.gaits``): the hip flexed 45 degrees and the knee 51 at landing,
-79 at most in swing (the walking reference: 25, 6 and 63), so the foot clears and lands on a higher tread. People climbing
-stairs flex the hip about 60 and the knee about 90-100 degrees (Riener, Rabuffetti, Frigo 2002, Gait & Posture 15)."""
+79 at most in swing (the walking reference: 25, 6 and 63), so the foot clears and lands on a higher tread. People
+climbing stairs flex the hip about 60 and the knee about 90-100 degrees (Riener, Rabuffetti, Frigo 2002, Gait &
+Posture 15)."""
 
 STAIR_ASCENT: Tuple[Tuple[float, float, float, float], ...] = (
     # (stride phase, hip, knee flexion, ankle dorsiflexion), degrees; phase 0 = the foot lands on the next stair
@@ -128,7 +130,8 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
     hip = math.radians(7.5 + 17.5 * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
                        + gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH))
     swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
-    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07) + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0
+    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07)
+                         + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0
                          + gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH))
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))

@@ -61,7 +61,8 @@ class Terrain:
     slope_deg: Annotated[float, Number(gt=-45, lt=45)] = 5.0
     """Incline of the slope (degrees; the HAR paper's 5 degree slopes)."""
     step_rise_range_m: Annotated[Optional[Tuple[float, float]], RISE_RANGE] = None
-    """Training curriculum: draw each episode's stair height uniformly from (low, high) m; None: always ``step_rise_m``."""
+    """Training curriculum: draw each episode's stair height uniformly from (low, high) m; None: always
+    ``step_rise_m``."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -105,7 +106,8 @@ class Section:
             return self.y0
         if self.kind == "slope":
             return self.y0 + d * math.tan(math.radians(terrain.slope_deg))
-        stairs = min(math.floor(d / terrain.step_run_m + 1e-9) + 1, math.ceil(terrain.feature_length_m / terrain.step_run_m - 1e-9))
+        stairs = min(math.floor(d / terrain.step_run_m + 1e-9) + 1,
+                     math.ceil(terrain.feature_length_m / terrain.step_run_m - 1e-9))
         sign = 1.0 if self.kind == "stairs_up" else -1.0
         return self.y0 + sign * terrain.step_rise_m * stairs
 
@@ -121,7 +123,8 @@ class Section:
             k = 0
             while start + k * terrain.step_run_m < end - 1e-9:
                 x = start + k * terrain.step_run_m
-                points += [(x, self.y0 + sign * terrain.step_rise_m * k), (x, self.y0 + sign * terrain.step_rise_m * (k + 1))]
+                points += [(x, self.y0 + sign * terrain.step_rise_m * k),
+                           (x, self.y0 + sign * terrain.step_rise_m * (k + 1))]
                 k += 1
         points.append((x1, self.height_at(x1, terrain)))
         return points

@@ -46,7 +46,8 @@ from .policies import MODEL_FILE, NORMALIZE_FILE, PRESET_FILE, TrainedPolicy
 from .render import BipedRenderer, save_gif
 from .shaping import GaitConfig
 
-PROGRESS_FIELDS = ("steps", "wall_s", "episodes", "mean_return", "mean_distance_m", "fall_rate", "mean_episode_s", "fps")
+PROGRESS_FIELDS = ("steps", "wall_s", "episodes", "mean_return", "mean_distance_m", "fall_rate", "mean_episode_s",
+                   "fps")
 """Columns of progress.csv."""
 
 
@@ -238,9 +239,11 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
     for key, value in trained.model.policy.state_dict().items():
         if key not in target:
             raise Exo2DError(f"{source}: cannot start from this policy: its network has {key}, this one does not")
-        if value.shape == target[key].shape and (value.ndim != 2 or value.shape[1] != len(source_names) or index == list(range(len(index)))):
+        same_inputs = value.ndim != 2 or value.shape[1] != len(source_names) or index == list(range(len(index)))
+        if value.shape == target[key].shape and same_inputs:
             target[key] = value.clone()
-        elif value.ndim == 2 and value.shape[1] == len(source_names) and target[key].shape == (value.shape[0], len(env_names)):
+        elif (value.ndim == 2 and value.shape[1] == len(source_names)
+              and target[key].shape == (value.shape[0], len(env_names))):
             widened = torch.zeros_like(target[key])
             widened[:, index] = value
             target[key] = widened
@@ -336,10 +339,12 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         raise Exo2DError(f"steps must be >= 1, got {total}")
     ppo_config = preset.ppo
     if n_envs is not None:  # a minibatch cannot be larger than the rollout: it shrinks with fewer envs
-        ppo_config = replace(ppo_config, n_envs=n_envs, batch_size=min(ppo_config.batch_size, n_envs * ppo_config.n_steps))
+        ppo_config = replace(ppo_config, n_envs=n_envs,
+                             batch_size=min(ppo_config.batch_size, n_envs * ppo_config.n_steps))
     env_config = preset.env_config()
     if body is not None:
-        env_config = replace(env_config, body=body, reward=env_config.reward.for_legs(body.thigh_length, body.shank_length))
+        env_config = replace(env_config, body=body,
+                             reward=env_config.reward.for_legs(body.thigh_length, body.shank_length))
     schedule, start_gait = preset.gait_schedule, env_config.gait
     torch.set_num_threads(1)  # small networks: one thread is fastest and reproducible
     if resume:
@@ -420,7 +425,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         wall = time.perf_counter() - started
         _save_model(model, vec, folder)
         _write_json(folder / PRESET_FILE, preset_info)  # with the reference gait the run ended with
-        if not interrupted and (not callback.checkpoints or model.num_timesteps - callback.checkpoints[-1]["steps"] >= rollout):
+        last = callback.checkpoints[-1]["steps"] if callback.checkpoints else None
+        if not interrupted and (last is None or model.num_timesteps - last >= rollout):
             callback.checkpoint()  # the end of training, unless a checkpoint was written within the last rollout
         _write_outputs(folder, callback.checkpoints, preset)
         return TrainResult(folder, int(model.num_timesteps), wall, interrupted,
@@ -431,7 +437,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
 
 @contextlib.contextmanager
 def _ctrl_c_stops(callback: TrainingCallback):
-    """While training, the first Ctrl-C (or SIGTERM) asks ``callback`` to stop at the next step; a second one interrupts.
+    """While training, the first Ctrl-C (or SIGTERM) asks ``callback`` to stop at the next step; a second one
+    interrupts.
 
     A KeyboardInterrupt raised wherever the signal lands can be lost: Pymunk
     runs Python callbacks from C (the contact readout), and an exception there

@@ -40,7 +40,8 @@ def main() -> None:
     info = json.loads((target / PRESET_FILE).read_text())
     from exo2d.presets import get_preset
 
-    steps_option = "" if info["total_timesteps"] == get_preset(info["preset"]).total_timesteps else f" --steps {info['total_timesteps']}"
+    steps = info["total_timesteps"]
+    steps_option = "" if steps == get_preset(info["preset"]).total_timesteps else f" --steps {steps}"
     record = {
         "command": f"exo2d train --preset {info['preset']} --seed {info['seed']}{steps_option}",
         "steps": policy.steps,

@@ -23,7 +23,8 @@ from exo2d.terrain import Terrain
 
 CONFIGS = (ActivityConfig, Emphasis, PDConfig, BodyConfig, CompareConfig, EnvConfig, WindowConfig, HARRewardConfig,
            StreamConfig, PPOConfig, RewardConfig, GaitConfig, Terrain)
-CHECKED_IN_POST_INIT = {("ActivityConfig", "emphasis"), ("ActivityConfig", "gaits"), ("PDConfig", "modes"), ("CompareConfig", "adaptation_schedule")}
+CHECKED_IN_POST_INIT = {("ActivityConfig", "emphasis"), ("ActivityConfig", "gaits"), ("PDConfig", "modes"),
+                        ("CompareConfig", "adaptation_schedule")}
 """Fields whose rule ties them to a table or another config (checked in ``__post_init__`` instead)."""
 IN_THE_USERS_WORDS = (WindowConfig, CompareConfig, PPOConfig)
 """Settings typed at the command line: named without the class (``--window``: "the window (samples)")."""
@@ -32,7 +33,8 @@ IN_THE_USERS_WORDS = (WindowConfig, CompareConfig, PPOConfig)
 @pytest.mark.parametrize("cls", CONFIGS, ids=lambda c: c.__name__)
 def test_every_field_declares_its_check(cls):
     checked = {name for name, _, _ in checks_of(cls)}
-    unchecked = {f.name for f in dataclasses.fields(cls)} - checked - {n for c, n in CHECKED_IN_POST_INIT if c == cls.__name__}
+    in_post_init = {n for c, n in CHECKED_IN_POST_INIT if c == cls.__name__}
+    unchecked = {f.name for f in dataclasses.fields(cls)} - checked - in_post_init
     assert not unchecked
 
 

@@ -290,7 +290,8 @@ def test_knees_never_hyperextend_and_joints_stay_in_range():
 def test_joint_motors_apply_the_commanded_torque():
     space = pymunk.Space()
     body = Biped(space, BodyConfig(), np.zeros(6), ground_height=lambda x: -10.0)  # floating, no ground
-    torques = [80.0, -40.0, 2.0, 0.0, 20.0, -3.0]  # small ankle torques: a light foot reaches the speed limit within a substep
+    # small ankle torques: a light foot reaches the speed limit within a substep
+    torques = [80.0, -40.0, 2.0, 0.0, 20.0, -3.0]
     body.set_torques(torques)
     dt = 1 / 240
     space.step(dt)
@@ -472,7 +473,8 @@ def test_the_plain_biped_uses_only_pymunks_public_api():
 
 
 def test_the_direct_chipmunk_paths_are_in_use():
-    """The fast readers, setters and stepper of exo2d.chipmunk work with the installed Pymunk (else the env is ~1.6x slower)."""
+    """The fast readers, setters and stepper of exo2d.chipmunk work with the installed Pymunk (else the env is ~1.6x
+    slower)."""
     env = Exo2DEnv()
     env.reset(seed=0)
     assert isinstance(env.biped, chipmunk.FastBiped)

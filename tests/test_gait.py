@@ -95,7 +95,8 @@ def test_symmetry_index():
 
 def test_gait_counts_only_real_steps():
     def info(t, left, right, left_y, right_y=0.06):
-        return {"foot_contacts": np.array([left, right], float), "sole_heights": np.array([left_y - 0.06, right_y - 0.06]),
+        return {"foot_contacts": np.array([left, right], float),
+                "sole_heights": np.array([left_y - 0.06, right_y - 0.06]),
                 "foot_slip_speed": np.array([0.3 * left, 0.0]),
                 "distance": 0.01 * t, "time": t / 30, "reward_terms": {"hip": 1.0}}
     lifted = [info(t, 0.0 if 5 <= t < 15 else 1.0, 1.0, 0.06 + (0.05 if 5 <= t < 15 else 0.0)) for t in range(30)]

@@ -26,7 +26,8 @@ def write_csv(path, rows, header=("time", "subject", "activity", *har.CHANNELS))
 
 
 def rows_of(n, activity="walking", subject="S1", start=0):
-    return [[f"{(start + i) / 50:.2f}", subject, activity, *(str(start + i + c / 10) for c in range(6))] for i in range(n)]
+    return [[f"{(start + i) / 50:.2f}", subject, activity,
+             *(str(start + i + c / 10) for c in range(6))] for i in range(n)]
 
 
 @pytest.fixture(scope="module")

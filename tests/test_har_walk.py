@@ -1,4 +1,5 @@
-"""HAR-aware walking: terrains, the activity one-hot, the HAR reward's measures, IMU in the loop, the PD baseline, compare."""
+"""HAR-aware walking: terrains, the activity one-hot, the HAR reward's measures, IMU in the loop, the PD baseline,
+compare."""
 
 import json
 import math
@@ -373,7 +374,8 @@ def test_the_wrapper_refuses_an_env_without_activities(har_model):
 
 @pytest.mark.slow
 def test_the_pd_baseline_walks_10_s_on_flat_ground():
-    config = env_config_from_dict({**pd_env_options(), "activity": ActivityConfig(activity="walk", in_observation=False),
+    config = env_config_from_dict({**pd_env_options(), "activity": ActivityConfig(activity="walk",
+                                                                                  in_observation=False),
                                    "max_episode_seconds": 10.0})
     env = Exo2DEnv(config=config)
     walker = PDWalker(env.observation_names, config.control_hz)
@@ -407,9 +409,11 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
     data = json.loads(result.stdout)
     assert {(r["controller"], r["activity"]) for r in data["rows"]} == {
         (c, a) for c in ("pd", "rl", "har-rl") for a in ("walk", "stairs_up", "stairs_down", "slope", "slope_down")}
-    assert (data["config"]["stair_rise_m"], data["config"]["stair_run_m"], data["config"]["slope_deg"]) == (0.15, 0.30, 10.0)
+    config = data["config"]
+    assert (config["stair_rise_m"], config["stair_run_m"], config["slope_deg"]) == (0.15, 0.30, 10.0)
     for row in data["rows"]:
-        assert set(row) >= {"controller", "activity", "speed_mps", "metabolic_j_per_kg", "stability_cm", "fall_rate", "adaptation_s",
+        assert set(row) >= {"controller", "activity", "speed_mps", "metabolic_j_per_kg", "stability_cm", "fall_rate",
+                            "adaptation_s",
                             "step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction",
                             "flight_fraction", "step_through"}
         assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
@@ -418,7 +422,8 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
 def test_compare_takes_the_terrain_in_the_users_words_and_refuses_a_bad_one_before_any_work():
     result = run("compare", "--stair-rise", "0.5")
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert result.stderr.strip() == "exo2d: error: the stair rise (--stair-rise) must be a finite number > 0 m and <= 0.3 m, got 0.5"
+    assert result.stderr.strip() == ("exo2d: error: the stair rise (--stair-rise) must be a finite number > 0 m and "
+                                     "<= 0.3 m, got 0.5")
 
 
 @pytest.mark.slow

@@ -83,7 +83,8 @@ def test_old_pickled_statistics_load_only_when_trusted(walk_copy, tmp_path):
     old = OldVecNormalize()
     old.obs_rms, old.ret_rms = RunningMeanStd(shape=stats.obs_rms.mean.shape), RunningMeanStd(shape=())
     old.obs_rms.mean, old.obs_rms.var = stats.obs_rms.mean, stats.obs_rms.var
-    old.clip_obs, old.clip_reward, old.epsilon, old.gamma = stats.clip_obs, stats.clip_reward, stats.epsilon, stats.gamma
+    for name in ("clip_obs", "clip_reward", "epsilon", "gamma"):
+        setattr(old, name, getattr(stats, name))
     old.norm_obs = old.norm_reward = True
     (walk_copy / "vecnormalize.pkl").write_bytes(pickle.dumps(old))
     with pytest.warns(UserWarning, match="loading a pickle because you trust it"):

@@ -114,7 +114,8 @@ def test_a_model_for_another_env_is_refused(tmp_path, trained):
 
 def test_evaluate_json_matches_a_hand_rollout(trained):
     folder, _ = trained
-    result = subprocess.run([sys.executable, "-m", "exo2d", "evaluate", str(folder), "--episodes", "2", "--seconds", "2",
+    result = subprocess.run([sys.executable, "-m", "exo2d", "evaluate", str(folder), "--episodes", "2", "--seconds",
+                             "2",
                              "--seed", "5", "--json"], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     scores = json.loads(result.stdout)
@@ -160,7 +161,8 @@ def test_render_and_evaluate_cli_with_a_trained_folder(tmp_path, trained):
 def test_ctrl_c_or_a_kill_saves_and_exits(tmp_path, signum):
     """Ctrl-C, or SIGTERM (a `kill`, a job's time limit): the model is saved and --resume can go on."""
     folder = tmp_path / "interrupted"
-    process = subprocess.Popen([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--steps", "10000000",
+    process = subprocess.Popen([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--steps",
+                                "10000000",
                                 "--n-envs", "2", "--out", str(folder), "--no-progress"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.time() + 120
@@ -244,7 +246,8 @@ def run_cli(*args):
 
 
 def test_fewer_envs_than_the_preset_shrink_its_minibatch_to_the_rollout(tmp_path):
-    result = train("quick", tmp_path / "q", steps=512, n_envs=2, seed=0, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    result = train("quick", tmp_path / "q", steps=512, n_envs=2, seed=0, progress_bar=False, gif_seconds=0.5,
+                   checkpoints=1)
     ppo = json.loads((result.folder / "preset.json").read_text())["ppo"]
     assert (ppo["n_envs"], ppo["n_steps"], ppo["batch_size"]) == (2, 128, 256)
     assert result.steps == 512
@@ -271,7 +274,8 @@ def test_a_gait_schedule_moves_the_reference_and_each_checkpoint_saves_its_own(t
     folder = tmp_path / "walk"
     train(preset, folder, steps=1536, seed=0, progress_bar=False, gif_seconds=0.2, checkpoints=2)
     # the reference each model was last trained on: rollouts from 512 to 1024 steps at the start, then half way
-    assert load_policy(folder / "checkpoints" / "steps_000001024").env_config.gait.swing_knee_peak == pytest.approx(0.35)
+    checkpoint = load_policy(folder / "checkpoints" / "steps_000001024")
+    assert checkpoint.env_config.gait.swing_knee_peak == pytest.approx(0.35)
     assert load_policy(folder).env_config.gait.swing_knee_peak == pytest.approx(0.30)
     train(preset, folder, steps=2048, resume=True, progress_bar=False, gif_seconds=0.2, checkpoints=2)
     policy = load_policy(folder)  # resumed: the schedule went on from where it was, to its end

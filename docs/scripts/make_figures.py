@@ -99,7 +99,8 @@ def pd_gif(path: Path, seconds: float = 8.0) -> None:
     from exo2d.presets import env_config_from_dict
     from exo2d.rollout import render_gif
 
-    config = env_config_from_dict({**pd_env_options(), "activity": ActivityConfig(activity="walk", in_observation=False)})
+    config = env_config_from_dict({**pd_env_options(), "activity": ActivityConfig(activity="walk",
+                                                                                  in_observation=False)})
     walker = PDWalker(observation_names(config), config.control_hz)
     episode = render_gif(walker, path, seconds=seconds, seed=0, config=config)
     print(f"wrote {path}: the PD baseline, {episode.distance:+.2f} m in {episode.infos[-1]['time']:.1f} s")

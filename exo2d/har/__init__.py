@@ -38,8 +38,8 @@ from .classifiers import CLASSIFIERS, SPLITS, ClassifierConfig, build_pipeline
 from .evaluation import Evaluation, evaluate, evaluate_model, score, split_indices, window_sweep
 from .figures import confusion_figure, learning_curve_figure
 from .model import MODEL_FORMAT, MODEL_VERSION, TRUSTED_MODEL_TYPES, HARModel, train_model
-from .recordings import (MAX_ABS_VALUE, MAX_TIME, SAMPLE, PathLike, Recording, find_csv_files, load_recordings, read_csv,
-                         sample_data_dir)
+from .recordings import (MAX_ABS_VALUE, MAX_TIME, SAMPLE, PathLike, Recording, find_csv_files, load_recordings,
+                         read_csv, sample_data_dir)
 from .report import evaluation_table, sweep_table, write_report
 from .windows import (FEATURE_NAMES, FEATURES, WindowConfig, Windows, accelerometer_sma, features_step, segment,
                       window_features)

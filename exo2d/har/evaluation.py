@@ -112,7 +112,8 @@ def evaluate(windows: Windows, classifier: str = "svm", split: str = "random", s
         raise Exo2DError("evaluation needs an activity column in every file")
     train, test = split_indices(windows, split, seed, test_size)
     model = train_model(windows, classifier, split, seed, config, index=train)
-    result = score(windows.labels[test], model.predict_windows(windows.data[test]), sorted(set(windows.labels.tolist())))
+    result = score(windows.labels[test], model.predict_windows(windows.data[test]),
+                   sorted(set(windows.labels.tolist())))
     result.split, result.n_train = split, len(train)
     cv = _cv(split, windows.labels, windows.subjects, config.cv_folds, seed)
     estimator = _nested(build_pipeline(classifier, seed, config), split, windows, cv)

@@ -81,8 +81,9 @@ class HARModel:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.tmp")
-        payload = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "estimator": self.estimator, "windows": asdict(self.windows),
-                   "labels": list(self.labels), "classifier": self.classifier, "feature_names": list(self.feature_names),
+        payload = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "estimator": self.estimator,
+                   "windows": asdict(self.windows), "labels": list(self.labels), "classifier": self.classifier,
+                   "feature_names": list(self.feature_names),
                    "exo2d_version": self.exo2d_version,
                    "hyperparameters": {k: float(v) for k, v in self.hyperparameters.items()}}
         try:
@@ -122,7 +123,9 @@ class HARModel:
         if not (isinstance(payload, dict) and payload.get("format") == MODEL_FORMAT):
             raise Exo2DError(f"{path}: not an exo2d HAR model (made by 'exo2d har train')")
         try:
-            estimator = payload["estimator"] if payload.get("version") == MODEL_VERSION else _with_features(payload["estimator"])
+            estimator = payload["estimator"]
+            if payload.get("version") != MODEL_VERSION:
+                estimator = _with_features(estimator)
             return HARModel(estimator=estimator, windows=WindowConfig(**payload["windows"]),
                             labels=tuple(payload["labels"]), classifier=str(payload["classifier"]),
                             feature_names=tuple(payload["feature_names"]), exo2d_version=str(payload["exo2d_version"]),
@@ -163,7 +166,8 @@ def _load_pickled_model(path: Path, trust: bool) -> HARModel:
         payload = joblib.load(path)
     except Exception as exc:  # a file that is not a joblib pickle at all
         raise Exo2DError(f"{path}: not an exo2d HAR model ({type(exc).__name__}: {exc})") from None
-    if not (isinstance(payload, dict) and payload.get("format") == MODEL_FORMAT and isinstance(payload.get("model"), HARModel)):
+    if not (isinstance(payload, dict) and payload.get("format") == MODEL_FORMAT
+            and isinstance(payload.get("model"), HARModel)):
         raise Exo2DError(f"{path}: not an exo2d HAR model (made by 'exo2d har train')")
     model = payload["model"]
     model.estimator = _with_features(model.estimator)

@@ -18,7 +18,8 @@ def sweep_table(rows: Sequence[Dict[str, float]]) -> str:
     """The window sweep as a Markdown table (the HAR paper's Table 2, with CV, per-window time and, if measured,
     the streaming label delay)."""
     streamed = all("median_delay_s" in r for r in rows)
-    head = "| window (samples) | seconds | test accuracy | CV accuracy | test windows | processing (s) | per window (ms) |"
+    head = ("| window (samples) | seconds | test accuracy | CV accuracy | test windows | processing (s) "
+            "| per window (ms) |")
     if streamed:
         head += " streaming accuracy | label delay (s) |"
     lines = [head, "|---" * head.count(" |") + "|"]
@@ -60,8 +61,11 @@ def write_report(folder: PathLike, windows: Windows, model: HARModel, result: Ev
         learning_curve_figure(windows, folder / "learning_curve.png", model, split, seed),
     ]
     metrics = folder / "metrics.json"
-    write_text(metrics, json.dumps({"classifier": model.classifier, "windows": asdict(model.windows), **result.to_dict()}, indent=2))
-    cv = f"{result.cv_folds}-fold CV accuracy: {result.cv_mean:.3f} +- {result.cv_std:.3f}" if result.cv_mean is not None else ""
+    write_text(metrics, json.dumps({"classifier": model.classifier, "windows": asdict(model.windows),
+                                    **result.to_dict()}, indent=2))
+    cv = ""
+    if result.cv_mean is not None:
+        cv = f"{result.cv_folds}-fold CV accuracy: {result.cv_mean:.3f} +- {result.cv_std:.3f}"
     report = folder / "report.md"
     write_text(report, "\n".join([
         f"# HAR report: {model.classifier}, {split} split",

@@ -85,7 +85,8 @@ def _segments(recording: Recording, by_activity: bool) -> List[Tuple[int, int]]:
     return list(zip(bounds[:-1].tolist(), bounds[1:].tolist()))
 
 
-def segment(recordings: Sequence[Recording], config: WindowConfig = WindowConfig(), by_activity: bool = True) -> Windows:
+def segment(recordings: Sequence[Recording], config: WindowConfig = WindowConfig(),
+            by_activity: bool = True) -> Windows:
     """Cut ``recordings`` into windows that never cross a change of file, subject or activity.
 
     With ``by_activity=False`` (unlabelled data, or prediction over a whole
