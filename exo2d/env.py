@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Dict, List, Optional, Tuple
+from typing import Annotated, Any, Callable, Dict, List, Optional, Tuple
 
 import gymnasium as gym
 import numpy as np
@@ -373,6 +373,7 @@ class Exo2DEnv(gym.Env):
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
         self.biped: Optional[Biped] = None
+        self._activity_schedule: Optional[Callable[[float], Tuple[str, str]]] = None  # set_activity_schedule
         self._activity: Optional[str] = None
         self._label: Optional[str] = None
         self._reference: GaitConfig = config.gait
@@ -445,10 +446,11 @@ class Exo2DEnv(gym.Env):
                 if c.activity.period_s > 0:
                     self._next_activity_s = c.activity.period_s
             first = activity_of_label(first if first is not None else c.activity.activity)
-            self._activity = self._label = first
+            label = (options or {}).get("label")
+            self._activity, self._label = first, activity_of_label(label) if label is not None else first
             terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
-        elif options and options.get("activity") is not None:
-            raise Exo2DError("reset(options={'activity': ...}) needs an env made with "
+        elif options and (options.get("activity") is not None or options.get("label") is not None):
+            raise Exo2DError("reset(options={'activity': ..., 'label': ...}) needs an env made with "
                              "activity=ActivityConfig(activity=...)")
         self._select_reference(at_reset=True)
         self.space = pymunk.Space()
@@ -509,10 +511,9 @@ class Exo2DEnv(gym.Env):
         reward = float(sum(self._last_terms.values()))
         # 5. the episode's end, from the body's state
         fell, flight, too_slow = self._episode_end()
-        # 6. the moving leg and the activity for the next step
+        # 6. the moving leg, the activity and the label for the next step
         self._update_moving_leg()
-        if self._time >= self._next_activity_s - 1e-9:
-            self._draw_next_activity()
+        self._next_activity()
         # 7. what the policy sees, and the info
         self._last_obs = self._observation()
         info = self._info(moving, fell=fell, blowup=False)
@@ -826,6 +827,29 @@ class Exo2DEnv(gym.Env):
             "stability_cm": stability_margin_cm(zmp, base, c.har_reward.stability_clip_cm),
             "v_forward_mps": float(now[0, 0] - previous.bodies[0, 0]) / dt,
         }
+
+    def set_activity_schedule(self, schedule: Optional[Callable[[float], Tuple[str, str]]]) -> None:
+        """Let ``schedule(time)`` give, after every step, the true activity and the label the policy is told.
+
+        This is how a HAR loop drives the env (``exo2d.har_loop.HARInTheLoop``):
+        the activity and label are set before the step's observation is made, so
+        the observation ``step`` returns already shows the label. ``None``: the
+        env's own activities again (fixed, or a random one every ``period_s``).
+        """
+        if schedule is not None and not self.config.activity.enabled:
+            raise Exo2DError("set_activity_schedule() needs an env made with activity=ActivityConfig(activity=...)")
+        self._activity_schedule = schedule
+
+    def _next_activity(self) -> None:
+        """The activity and label for the next step: the schedule's, or with "random" activities a new draw when due."""
+        if self._activity_schedule is not None:
+            activity, label = (activity_of_label(name) for name in self._activity_schedule(self._time))
+            if activity != self._activity:
+                self.set_activity(activity, label=label)
+            elif label != self._label:
+                self.set_label(label)
+        elif self._time >= self._next_activity_s - 1e-9:
+            self._draw_next_activity()
 
     def _draw_next_activity(self) -> None:
         """With "random" activities: draw the next one (a different one when there is a choice)."""

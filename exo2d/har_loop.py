@@ -5,9 +5,11 @@ IMU CSV (``exo2d.har.read_csv``; its ``activity`` column is the ground truth)
 in step with simulated time: sample ``i`` "arrives" at ``times[i] - times[0]``
 seconds into the episode. The moment a window of the HAR model's size is
 complete (its last sample has arrived), the model classifies it and the
-predicted activity goes into the observation (``Exo2DEnv.set_label``); never
-earlier. The terrain follows the ground truth: when the recording's activity
-changes, the env lays the new ground ahead of the walker (``set_activity``).
+predicted activity goes into the observation; never earlier. The terrain
+follows the ground truth: when the recording's activity changes, the env lays
+the new ground ahead of the walker. The wrapper is the env's activity schedule
+(``Exo2DEnv.set_activity_schedule``): after each step the env asks it for the
+true activity and the label, and sets both before it makes the observation.
 
 Before the first window is complete the policy is told ``initial_label``
 (the exoskeleton is switched on in walking mode).
@@ -101,35 +103,36 @@ class HARInTheLoop(gym.Wrapper):
         return int(np.searchsorted(self._times, t + 1e-9, side="right")) - 1
 
     def reset(self, **kwargs: Any) -> Tuple[np.ndarray, Dict[str, Any]]:
-        options = dict(kwargs.pop("options", None) or {})
-        options["activity"] = self._true[0]
-        obs, info = self.env.reset(options=options, **kwargs)
-        base = self.env.unwrapped
         self._told = self._true[0] if self.labels == "truth" else self.initial_label
-        base.set_label(self._told)
+        self._true_now = self._true[0]
         self._next_window = 0  # index of the next window to classify
         self._next_sample = 0  # index of the next sample to stream
         if self._streamer is not None:
             self._streamer.reset()
         self.events = []
-        obs = base.observation()
+        self._new_events: List[LabelEvent] = []
+        options = dict(kwargs.pop("options", None) or {})
+        options.update(activity=self._true[0], label=self._told)
+        self.env.unwrapped.set_activity_schedule(self._schedule)
+        obs, info = self.env.reset(options=options, **kwargs)
         info.update(true_activity=self._true[0], told_activity=self._told, har_events=[])
         return obs, info
 
-    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        base = self.env.unwrapped
-        t = float(info["time"])
+    def _schedule(self, t: float) -> Tuple[str, str]:
+        """The env's activity schedule: (true activity, label told) at episode time ``t``.
+
+        Classifies every window complete by ``t`` (its events are this step's);
+        the env sets both before it makes the step's observation.
+        """
         index = self._sample_index(t)
-        true = self._true[index]
-        new_events: List[LabelEvent] = []
+        self._true_now = self._true[index]
         if self.labels == "har" and self._streamer is not None:
             while self._next_sample <= index:
                 label = self._streamer.push(self.recording.signals[self._next_sample])
                 if label is not None:
                     start = self._next_sample - self._window + 1
-                    new_events.append(LabelEvent(t, float(self._times[start]), label,
-                                                 str(self.recording.activities[self._next_sample])))
+                    self._new_events.append(LabelEvent(t, float(self._times[start]), label,
+                                                       str(self.recording.activities[self._next_sample])))
                     self._told = activity_of_label(label)
                 self._next_sample += 1
         elif self.labels == "har":
@@ -137,23 +140,26 @@ class HARInTheLoop(gym.Wrapper):
                 start = self._next_window * self._step
                 last = start + self._window - 1
                 predicted = str(self.har_model.predict_windows(self.recording.signals[start:last + 1])[0])
-                new_events.append(LabelEvent(t, float(self._times[start]), predicted,
-                                             str(self.recording.activities[last])))
+                self._new_events.append(LabelEvent(t, float(self._times[start]), predicted,
+                                                   str(self.recording.activities[last])))
                 self._told = activity_of_label(predicted)
                 self._next_window += 1
         elif self.labels == "truth":
-            self._told = true
-        if true != base.activity:
-            base.set_activity(true, label=self._told)
-        elif self._told != info.get("activity_label"):
-            base.set_label(self._told)
-        self.events += new_events
-        obs = base.observation()
-        info.update(true_activity=true, told_activity=self._told, har_events=new_events,
-                    activity=base.activity, activity_label=self._told)
-        if t >= self.duration_s - 1e-9:
+            self._told = self._true_now
+        return self._true_now, self._told
+
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        self._new_events = []
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.events += self._new_events
+        info.update(true_activity=self._true_now, told_activity=self._told, har_events=self._new_events)
+        if float(info["time"]) >= self.duration_s - 1e-9:
             truncated = True
         return obs, reward, terminated, truncated, info
+
+    def close(self) -> None:
+        self.env.unwrapped.set_activity_schedule(None)
+        super().close()
 
 
 def load_schedule(path: Any, rate_hz: float = 50.0):

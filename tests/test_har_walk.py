@@ -532,3 +532,27 @@ def test_the_terrain_scan_senses_the_stairs_ahead_and_is_off_by_default():
     assert obs[-1] > 0.04  # the first 5 cm stair is within 1.5 m of the start
     with pytest.raises(ValueError, match="terrain_scan_m"):
         EnvConfig(terrain_scan_m=(0.5, 9.0))
+
+
+def test_an_activity_schedule_sets_the_label_before_the_steps_observation():
+    """set_activity_schedule: the env asks the schedule after each step; the returned observation shows its label."""
+    env = Exo2DEnv(activity=ActivityConfig(activity="walk"))
+    told = []
+
+    def schedule(t):
+        told.append(t)
+        return ("stairs_up", "walk") if t > 0.1 else ("walk", "walk")
+
+    env.set_activity_schedule(schedule)
+    obs, info = env.reset(seed=0, options={"activity": "walk", "label": "stairs_up"})
+    one_hot = slice(-len(ACTIVITIES), None)
+    assert info["activity"] == "walk" and info["activity_label"] == "stairs_up"
+    assert obs[one_hot].tolist() == [1.0 if a == "stairs_up" else 0.0 for a in ACTIVITIES]
+    for _ in range(5):
+        obs, _, _, _, info = env.step(np.zeros(6))
+    assert told and told[-1] == pytest.approx(5 / 30)
+    assert info["activity"] == "stairs_up" and info["activity_label"] == "walk" and env.course.kind == "stairs_up"
+    assert obs[one_hot].tolist() == [1.0 if a == "walk" else 0.0 for a in ACTIVITIES]
+    env.set_activity_schedule(None)
+    env.step(np.zeros(6))
+    assert len(told) == 5
