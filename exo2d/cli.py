@@ -43,6 +43,21 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .outputs import check_file
+    from .plots import gait_figure, reward_figure
+    from .rollout import roll_out
+
+    check_file(args.out)
+    episode = roll_out(args.model, seconds=args.seconds, seed=args.seed, trust=args.trust)
+    seconds = episode.infos[-1]["time"] if episode.infos else 0.0
+    end = "fell" if episode.terminated else "did not fall"
+    draw = gait_figure if args.kind == "gait" else reward_figure
+    draw(episode.infos, args.out, title=f"{args.model}: {seconds:.1f} s from seed {args.seed}, {end}")
+    print(f"wrote {args.out}: the {args.kind} of {seconds:.1f} s, distance {episode.distance:+.2f} m, {end}")
+    return 0
+
+
 def _whole_number(minimum: int, what: str = ""):
     """An argparse type: a whole number >= ``minimum``, refused with one line naming it."""
     def parse(text: str) -> int:
@@ -369,6 +384,19 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--seed", type=_seed, default=0, help="seed of the reset and of the random policy (default: 0)")
     render.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     render.set_defaults(func=_cmd_render)
+
+    plot = sub.add_parser("plot", help="draw a rollout's gait (against a normal band) or its reward terms",
+                          description="Roll a policy out and draw it as a gait lab would: 'gait' gives the hip, knee "
+                                      "and ankle angles over the gait cycle beside a normal band (Schwartz et al. "
+                                      "2008), the footfalls, step lengths and pelvis speed; 'rewards' gives every "
+                                      "reward term over the episode. " + trust)
+    plot.add_argument("kind", choices=("gait", "rewards"), help="what to draw")
+    plot.add_argument("model", metavar="MODEL", help=model_help)
+    plot.add_argument("--out", required=True, metavar="FILE.png", help="PNG to write")
+    plot.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
+    plot.add_argument("--seed", type=_seed, default=0, help="seed of the reset (default: 0)")
+    plot.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
+    plot.set_defaults(func=_cmd_plot)
 
     har_walk = sub.add_parser("har-walk", help="walk through an IMU schedule with HAR in the loop and draw it",
                               description="Replay an IMU CSV beside the walker: each window is classified when it is "

@@ -915,8 +915,10 @@ class Exo2DEnv(gym.Env):
         return info
 
     def _feet_info(self) -> Dict[str, np.ndarray]:
-        """The feet's part of ``info``: contacts, slip speeds, ankle positions and sole heights, left then right."""
+        """The legs' part of ``info``: contacts, slip speeds, ankle positions, sole heights, left then right; joint
+        angles in the action's order."""
         return {
+            "joint_angles": np.array(self._state.joint_angles),
             "foot_contacts": np.array(self._contacts),
             "foot_slip_speed": np.array(self._slip),
             "ankles": np.array([leg[2] for leg in self._state.joints]),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import gymnasium as gym
 import numpy as np
@@ -96,6 +96,39 @@ def run_episode(env: gym.Env, policy: Policy, seed: Optional[int] = None, second
     return episode
 
 
+def _resolve(policy: Union[str, Policy], seconds: float, seed: int, config: Optional[EnvConfig],
+             trust: bool) -> Tuple[Policy, Optional[EnvConfig]]:
+    """The policy named (a callable, a built-in name, a training folder or a bundled policy) and its env's config."""
+    if not (np.isfinite(seconds) and seconds > 0):
+        raise Exo2DError(f"seconds must be > 0, got {seconds!r}")
+    if isinstance(policy, (str, Path)):
+        if str(policy) in BUILTIN_POLICIES:
+            return get_policy(str(policy), seed=seed), config
+        from .policies import BUNDLED, load_policy  # imports Stable-Baselines3
+
+        if not Path(policy).exists() and str(policy) not in BUNDLED:
+            raise Exo2DError(f"unknown policy {str(policy)!r}: expected a training folder, a bundled policy "
+                             f"({', '.join(BUNDLED)}), {' or '.join(BUILTIN_POLICIES)}")
+        trained = load_policy(policy, trust=trust)
+        return trained, config if config is not None else trained.env_config
+    return policy, config
+
+
+def roll_out(policy: Union[str, Policy], seconds: float = 10.0, seed: int = 0, config: Optional[EnvConfig] = None,
+             trust: bool = False) -> Episode:
+    """Roll ``policy`` out for ``seconds`` (or until a fall) without drawing: what ``exo2d plot`` draws.
+
+    ``policy`` as for ``render_gif``: a callable, a built-in name, a training folder or a bundled policy (in the env
+    it was trained in unless ``config`` is given).
+    """
+    policy, config = _resolve(policy, seconds, seed, config, trust)
+    env = Exo2DEnv(config=config, max_episode_seconds=max(seconds, 1.0 / 30.0))
+    try:
+        return run_episode(env, policy, seed=seed, seconds=seconds)
+    finally:
+        env.close()
+
+
 def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds: float = 10.0, seed: int = 0,
                env_options: Optional[Dict[str, Any]] = None, config: Optional[EnvConfig] = None,
                trust: bool = False) -> Episode:
@@ -108,20 +141,7 @@ def render_gif(policy: Union[str, Policy], out: Union[str, os.PathLike], seconds
     """
     from .render import save_gif
 
-    if not (np.isfinite(seconds) and seconds > 0):
-        raise Exo2DError(f"seconds must be > 0, got {seconds!r}")
-    if isinstance(policy, (str, Path)):
-        if str(policy) in BUILTIN_POLICIES:
-            policy = get_policy(str(policy), seed=seed)
-        else:
-            from .policies import BUNDLED, load_policy  # imports Stable-Baselines3
-
-            if not Path(policy).exists() and str(policy) not in BUNDLED:
-                raise Exo2DError(f"unknown policy {str(policy)!r}: expected a training folder, a bundled policy "
-                                 f"({', '.join(BUNDLED)}), {' or '.join(BUILTIN_POLICIES)}")
-            trained = load_policy(policy, trust=trust)
-            config = config if config is not None else trained.env_config
-            policy = trained
+    policy, config = _resolve(policy, seconds, seed, config, trust)
     options = {"max_episode_seconds": max(seconds, 1.0 / 30.0), **(env_options or {})}
     env = Exo2DEnv(render_mode="rgb_array", config=config, **options)
     try:

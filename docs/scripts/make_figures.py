@@ -47,6 +47,20 @@ def gait_figure(path: Path, seconds: float = 8.0) -> None:
     print(f"wrote {path}")
 
 
+def gait_lab_figures(seconds: float = 8.0) -> None:
+    """`exo2d plot gait walk` and `exo2d plot rewards` of walk, case-report and har-walk (exo2d.plots)."""
+    from exo2d.plots import gait_figure, reward_figure
+    from exo2d.rollout import roll_out
+
+    walk = roll_out("walk", seconds=seconds)
+    gait_figure(walk.infos, IMAGES / "gait_lab_walk.png", title=f"the bundled walk: {seconds:g} s from seed 0")
+    for name in ("walk", "case-report", "har-walk"):
+        episode = roll_out(name, seconds=seconds)
+        path = IMAGES / f"rewards_{name.replace('-', '_')}.png"
+        reward_figure(episode.infos, path, title=f"the bundled {name}: {seconds:g} s from seed 0")
+        print(f"wrote {path}")
+
+
 GALLERY = (
     ("standing straight", [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
     ("right leg lifted, left on the ground", [0.0, 0.0, 0.0, 0.6, -0.9, 0.1]),
@@ -138,6 +152,7 @@ def main() -> None:
     standing_frame(IMAGES / "standing.png")
     walking_gif(IMAGES / "walk.gif")
     gait_figure(IMAGES / "gait_walk.png")
+    gait_lab_figures()
     reward_gallery(IMAGES / "reward_gallery.png")
     policy_gif("case-report", IMAGES / "case_report.gif")
     pd_gif(IMAGES / "pd_baseline.gif")
