@@ -454,6 +454,16 @@ class Biped:
         cos, sin = math.cos(angle), math.sin(angle)
         return [[x + cos * dx - sin * dy, y + sin * dx + cos * dy] for dx, dy in self.hip_markers]
 
+    def reward_frame(self, state: BodyState, ground_y: float) -> Tuple[List[List[List[float]]], List[List[float]]]:
+        """The joints (per leg: hip, knee, ankle) and the case report's two hip points of ``state``, as [x, y] in the
+        reward's frame: y = 0 at the standing hip height above ground at ``ground_y`` (so a standing ankle is at
+        -(thigh + shank))."""
+        offset = ground_y + self.config.standing_hip_height
+        points = [[[x, y - offset] for x, y in leg] for leg in state.joints]
+        if self.config.hips_on_one_axis:
+            return points, [[x, y - offset] for x, y in self.hip_points(state)]
+        return points, [points[0][0], points[1][0]]  # the hip points are the hip joints
+
     def sole_heights(self, state: BodyState) -> List[float]:
         """World height of each foot's lowest point (m) in ``state``, left and right."""
         heights = []

@@ -353,7 +353,6 @@ class Exo2DEnv(gym.Env):
         self._dt = 1.0 / config.physics_hz
         self._control_dt = 1.0 / config.control_hz
         self._substeps = config.substeps
-        self._standing_hip_height = config.body.standing_hip_height
         self._max_steps = config.max_episode_steps
         # Per joint (action order) as plain floats, which the step works in.
         actuated = [1.0 if joint in config.stance_actuated else 0.0 for joint in JOINTS]
@@ -712,13 +711,8 @@ class Exo2DEnv(gym.Env):
     def _set_positions(self, state) -> None:
         """Store the joints and the two hip points of ``state`` in the reward frame (y = 0: standing hip height)."""
         joints = state.joints
-        ground = self.course.height_at(0.5 * (joints[0][0][0] + joints[1][0][0]))
-        offset = ground + self._standing_hip_height
-        self._points = [[[x, y - offset] for x, y in leg] for leg in joints]
-        if self.config.body.hips_on_one_axis:
-            self._hip_points = [[x, y - offset] for x, y in self.biped.hip_points(state)]
-        else:  # the hip points are the hip joints
-            self._hip_points = [self._points[0][0], self._points[1][0]]
+        ground = self.course.height_at(0.5 * (joints[0][0][0] + joints[1][0][0]))  # under the hips' midpoint
+        self._points, self._hip_points = self.biped.reward_frame(state, ground)
 
     def _update_moving_leg(self) -> None:
         """Decide, at this step boundary, which leg the next action drives."""

@@ -36,10 +36,9 @@ def pose_terms(joint_angles: Sequence[float], moving_leg: str = "right", body: B
         raise Exo2DError(f"moving_leg must be 'left' or 'right', got {moving_leg!r}")
     biped, _ = posed_biped(joint_angles, body)
     state = biped.state()
-    # the reward frame: y = 0 at the standing hip height
-    points = np.asarray(state.joints) - (0.0, body.standing_hip_height)
+    points, (hip_left, hip_right) = biped.reward_frame(state, 0.0)
     leg = points[LEGS.index(moving_leg)]
-    terms = reward_terms(leg[0], leg[1], leg[2], leg[0][0], points[0, 0], points[1, 0], reward)
+    terms = reward_terms(leg[0], leg[1], leg[2], leg[0][0], hip_left, hip_right, reward)
     return terms, biped.pose()
 
 
