@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Annotated, Any, Callable, Dict, List, Optional, Tuple
 
@@ -373,6 +374,7 @@ class Exo2DEnv(gym.Env):
         self.space: Optional[pymunk.Space] = None
         self.biped: Optional[Biped] = None
         self._activity_schedule: Optional[Callable[[float], Tuple[str, str]]] = None  # set_activity_schedule
+        self._ended = self._warned_ended = False  # the episode has ended; step() after it warned
         self._activity: Optional[str] = None
         self._label: Optional[str] = None
         self._reference: GaitConfig = config.gait
@@ -430,7 +432,10 @@ class Exo2DEnv(gym.Env):
 
     def reset(self, *, seed: Optional[int] = None,
               options: Optional[Dict[str, Any]] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+        if options is not None and not isinstance(options, dict):
+            raise Exo2DError(f"reset(options=...) must be a dict (or None), got {options!r}")
         super().reset(seed=seed)
+        self._ended = self._warned_ended = False
         c = self.config
         noise = c.reset_noise_rad
         angles = self.np_random.uniform(-noise, noise, size=6)
@@ -487,6 +492,10 @@ class Exo2DEnv(gym.Env):
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         if self.biped is None:
             raise RuntimeError("call reset() before step()")
+        if self._ended and not self._warned_ended:
+            warnings.warn("Exo2DEnv.step() after the episode ended (terminated or truncated): the physics goes on "
+                          "from the end state; call reset() for a new episode", stacklevel=2)
+            self._warned_ended = True
         action = self._check_action(action)
         moving = self._moving
         scored = moving if self.config.reward_leg == "moving" else 1 - moving
@@ -501,6 +510,7 @@ class Exo2DEnv(gym.Env):
         state = self.biped.state()
         if self._blew_up(state):
             self._last_terms = dict.fromkeys(self._last_terms, 0.0)
+            self._ended = True
             return self._last_obs.copy(), 0.0, True, truncated, self._info(moving, fell=False, blowup=True)
         self._read_out(state)
         # 4. measures, then the reward (the HAR paper's terms use the measures)
@@ -520,6 +530,7 @@ class Exo2DEnv(gym.Env):
         info["too_slow"] = too_slow
         if self.render_mode == "human" and not (flight or too_slow):
             self.render()
+        self._ended = fell or flight or too_slow or truncated
         return self._last_obs.copy(), reward, fell or flight or too_slow, truncated, info
 
     def _get_rew(self, scored: int, hip_prev_x: float) -> Dict[str, float]:
@@ -683,14 +694,20 @@ class Exo2DEnv(gym.Env):
 
     def _check_action(self, action: Any) -> List[float]:
         """The action as 6 floats clipped to [-1, 1]; ValueError naming the problem if it is not 6 finite numbers."""
-        if isinstance(action, np.ndarray) and action.shape == (6,) and action.dtype.kind == "f":
+        if type(action) is np.ndarray and action.shape == (6,) and action.dtype.kind == "f":
             values = action.tolist()
             if math.isfinite(sum(values)):  # a finite sum has no NaN or inf in it
                 return [-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values]
+        if isinstance(action, np.ma.MaskedArray) and np.ma.is_masked(action):
+            masked = [ACTION_NAMES[i] for i in np.flatnonzero(np.ma.getmaskarray(action))]
+            raise Exo2DError(f"action must be 6 numbers, got a masked array (masked: {', '.join(masked)})")
         try:
-            a = np.asarray(action, dtype=np.float64)
+            raw = np.asarray(action)
         except (TypeError, ValueError) as exc:
             raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, got {action!r}") from exc
+        if raw.dtype.kind not in "biuf":  # text, complex numbers, None or other objects
+            raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, real ones; got {raw.dtype} values: {action!r}")
+        a = raw.astype(np.float64)
         if a.shape != (6,):
             raise Exo2DError(f"action must have shape (6,) for {list(ACTION_NAMES)}, got shape {a.shape}")
         if not np.all(np.isfinite(a)):

@@ -15,6 +15,7 @@ import exo2d
 from exo2d import chipmunk
 from exo2d.body import Biped, BodyConfig
 from exo2d.env import Exo2DEnv, observation_names
+from exo2d.errors import Exo2DError
 from exo2d.reward import GROUND_POS, hip_inclination_deg, reward_terms
 from exo2d.shaping import GaitConfig
 
@@ -661,3 +662,40 @@ def test_the_minimum_speed_line_can_speed_up():
         EnvConfig(min_speed_mps=0.5, min_speed_final_mps=0.4)
     with pytest.raises(ValueError, match="min_speed_final_mps needs min_speed_mps"):
         EnvConfig(min_speed_final_mps=0.4)
+
+
+@pytest.mark.parametrize("action, message", [
+    (np.zeros(6) + 0j, "6 numbers .* real ones; got complex128"),
+    (["0"] * 6, "6 numbers .* real ones; got <U1"),
+    ([None] * 6, "6 numbers .* real ones; got object"),
+    (np.ma.masked_array(np.zeros(6), mask=[0, 1, 0, 0, 0, 0]), r"masked array \(masked: l_knee\)"),
+])
+def test_an_action_that_is_not_six_real_numbers_is_refused_by_name(action, message):
+    env = Exo2DEnv()
+    env.reset(seed=0)
+    with pytest.raises(Exo2DError, match=message):
+        env.step(action)
+    env.step(np.ma.masked_array(np.zeros(6)))  # a masked array with nothing masked is six numbers
+    env.step([0, 0, 0, 0, 0, 1])  # and so are whole numbers
+
+
+def test_reset_options_must_be_a_dict():
+    with pytest.raises(Exo2DError, match=r"reset\(options=...\) must be a dict \(or None\), got 'x'"):
+        Exo2DEnv().reset(options="x")
+
+
+def test_stepping_on_after_the_episode_ended_warns_once_per_episode():
+    env = Exo2DEnv(max_episode_seconds=0.1)
+    env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for _ in range(3):
+            *_, truncated, _ = env.step(np.zeros(6))
+    assert truncated
+    with pytest.warns(UserWarning, match="after the episode ended"):
+        env.step(np.zeros(6))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # once per episode, and none after a reset
+        env.step(np.zeros(6))
+        env.reset(seed=1)
+        env.step(np.zeros(6))
