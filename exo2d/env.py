@@ -706,7 +706,8 @@ class Exo2DEnv(gym.Env):
         except (TypeError, ValueError) as exc:
             raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, got {action!r}") from exc
         if raw.dtype.kind not in "biuf":  # text, complex numbers, None or other objects
-            raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, real ones; got {raw.dtype} values: {action!r}")
+            raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, real ones; got {raw.dtype} values: "
+                             f"{action!r}")
         a = raw.astype(np.float64)
         if a.shape != (6,):
             raise Exo2DError(f"action must have shape (6,) for {list(ACTION_NAMES)}, got shape {a.shape}")

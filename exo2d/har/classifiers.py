@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Any, Tuple
 
 import numpy as np
 
@@ -30,15 +30,17 @@ class ClassifierConfig:
     """Trees of the random forest (T = 100)."""
 
 
-def build_pipeline(classifier: str = "svm", seed: int = 0, config: ClassifierConfig = ClassifierConfig()):
+def build_pipeline(classifier: str = "svm", seed: int = 0, config: ClassifierConfig = ClassifierConfig(),
+                   cv: Any = None):
     """An unfitted sklearn Pipeline from raw (n, N, 6) windows: features (eqs. 1-4), z-score (eq. 5), the classifier.
 
     The Pipeline *is* the model: it takes windows of samples and returns labels,
     so cross-validation, the learning curve and a saved model all run the same
     three steps. For ``"svm"`` the pipeline is wrapped in a ``GridSearchCV`` that
-    picks gamma and C by ``cv_folds``-fold cross-validation (grouped by subject
-    when ``fit`` is given ``groups``). The z-score sits inside, so it is fitted
-    on each training fold only.
+    picks gamma and C by cross-validation over the folds ``cv`` (a scikit-learn
+    splitter, or by default ``cv_folds`` stratified folds; grouped by subject
+    when ``cv`` is a ``GroupKFold`` and ``fit`` is given ``groups``). The z-score
+    sits inside, so it is fitted on each training fold only.
     """
     from sklearn.ensemble import RandomForestClassifier
     from sklearn.model_selection import GridSearchCV
@@ -49,7 +51,7 @@ def build_pipeline(classifier: str = "svm", seed: int = 0, config: ClassifierCon
     if classifier == "svm":
         pipeline = Pipeline([("features", features_step()), ("zscore", StandardScaler()), ("svc", SVC(kernel="rbf"))])
         grid = {"svc__gamma": list(config.svm_gammas), "svc__C": list(config.svm_cs)}
-        return GridSearchCV(pipeline, grid, cv=config.cv_folds, n_jobs=1)
+        return GridSearchCV(pipeline, grid, cv=cv if cv is not None else config.cv_folds, n_jobs=1)
     if classifier == "rf":
         return Pipeline([
             ("features", features_step()),
@@ -59,20 +61,17 @@ def build_pipeline(classifier: str = "svm", seed: int = 0, config: ClassifierCon
     raise Exo2DError(f"unknown classifier {classifier!r}: expected one of {', '.join(CLASSIFIERS)}")
 
 
-def _fit(estimator, windows: Windows, index: np.ndarray, split: str, config: ClassifierConfig):
-    from sklearn.model_selection import GridSearchCV
-
+def _fit(classifier: str, seed: int, windows: Windows, index: np.ndarray, split: str, config: ClassifierConfig):
+    """The classifier's Pipeline fitted on the windows at ``index``; an SVM's search gets folds of those windows."""
     X, y, groups = windows.data[index], windows.labels[index], windows.subjects[index]
     kinds = sorted(set(y.tolist()))
     if len(kinds) < 2:
         raise Exo2DError(f"a classifier needs windows of at least two activities to learn from; the training data "
                          f"has only {', '.join(map(repr, kinds)) or 'none'}")
-    if isinstance(estimator, GridSearchCV):
-        estimator.cv = _cv(split, y, groups, config.cv_folds, seed=0)
-        estimator.fit(X, y, **({"groups": groups} if split == "subject" else {}))
-    else:
-        estimator.fit(X, y)
-    return estimator
+    if classifier == "svm":
+        estimator = build_pipeline(classifier, seed, config, cv=_cv(split, y, groups, config.cv_folds, seed=0))
+        return estimator.fit(X, y, **({"groups": groups} if split == "subject" else {}))
+    return build_pipeline(classifier, seed, config).fit(X, y)
 
 
 def _cv(split: str, labels: np.ndarray, groups: np.ndarray, folds: int, seed: int):
@@ -89,16 +88,15 @@ def _cv(split: str, labels: np.ndarray, groups: np.ndarray, folds: int, seed: in
     return StratifiedKFold(n_splits=min(folds, smallest), shuffle=True, random_state=seed)
 
 
-def _nested(estimator, split: str, windows: Windows, outer_cv):
-    """Give an SVM's inner gamma/C search folds that fit inside every outer training fold."""
-    from sklearn.model_selection import GridSearchCV, GroupKFold
+def _nested(classifier: str, seed: int, config: ClassifierConfig, split: str, windows: Windows, outer_cv):
+    """The unfitted Pipeline for cross-validation over ``outer_cv``: an SVM's inner gamma/C search gets folds that
+    fit inside every outer training fold (subject-wise: no more folds than the fewest subjects of one)."""
+    from sklearn.model_selection import GroupKFold
 
-    if not isinstance(estimator, GridSearchCV):
-        return estimator
-    if split == "subject":
-        fewest = min(len(set(windows.subjects[train].tolist()))
-                     for train, _ in outer_cv.split(windows.data, windows.labels, windows.subjects))
-        if fewest < 2:
-            raise Exo2DError("subject-wise cross-validation needs at least 3 subjects")
-        estimator.cv = GroupKFold(n_splits=min(estimator.cv if isinstance(estimator.cv, int) else 5, fewest))
-    return estimator
+    if classifier != "svm" or split != "subject":
+        return build_pipeline(classifier, seed, config)
+    fewest = min(len(set(windows.subjects[train].tolist()))
+                 for train, _ in outer_cv.split(windows.data, windows.labels, windows.subjects))
+    if fewest < 2:
+        raise Exo2DError("subject-wise cross-validation needs at least 3 subjects")
+    return build_pipeline(classifier, seed, config, cv=GroupKFold(n_splits=min(config.cv_folds, fewest)))

@@ -9,7 +9,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..errors import Exo2DError
-from .classifiers import SPLITS, ClassifierConfig, _cv, _nested, build_pipeline
+from .classifiers import SPLITS, ClassifierConfig, _cv, _nested
 from .model import HARModel, train_model
 from .recordings import Recording
 from .windows import WindowConfig, Windows, segment
@@ -116,7 +116,7 @@ def evaluate(windows: Windows, classifier: str = "svm", split: str = "random", s
                    sorted(set(windows.labels.tolist())))
     result.split, result.n_train = split, len(train)
     cv = _cv(split, windows.labels, windows.subjects, config.cv_folds, seed)
-    estimator = _nested(build_pipeline(classifier, seed, config), split, windows, cv)
+    estimator = _nested(classifier, seed, config, split, windows, cv)
     grouped_search = split == "subject" and classifier == "svm"
     scores = cross_val_score(estimator, windows.data, windows.labels, cv=cv, n_jobs=1,
                              params={"groups": windows.subjects} if grouped_search else None,

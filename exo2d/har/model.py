@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..errors import Exo2DError
-from .classifiers import ClassifierConfig, _fit, build_pipeline
+from .classifiers import CLASSIFIERS, ClassifierConfig, _fit
 from .recordings import CHANNELS, PathLike, Recording
 from .windows import FEATURE_NAMES, WindowConfig, Windows, features_step, segment
 
@@ -182,7 +182,9 @@ def train_model(windows: Windows, classifier: str = "svm", split: str = "random"
     if windows.labels is None:
         raise Exo2DError("training needs an activity column in every file")
     index = np.arange(len(windows)) if index is None else index
-    estimator = _fit(build_pipeline(classifier, seed, config), windows, index, split, config)
+    if classifier not in CLASSIFIERS:
+        raise Exo2DError(f"unknown classifier {classifier!r}: expected one of {', '.join(CLASSIFIERS)}")
+    estimator = _fit(classifier, seed, windows, index, split, config)
     chosen = {}
     if hasattr(estimator, "best_estimator_"):  # the SVM's search: keep the refitted best pipeline
         chosen = {name.split("__")[-1]: value for name, value in estimator.best_params_.items()}
