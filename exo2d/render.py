@@ -35,6 +35,8 @@ KNEE_COLOR = "tab:green"
 ANKLE_COLOR = "tab:red"
 """Ankle joints."""
 LEG_COLORS = ("#333333", "#9a9a9a")
+LEG_KEY = "left leg dark, right leg light"
+"""The key written in the bottom right corner of every frame."""
 """Segments of the left and the right leg."""
 GROUND_TICK_SPACING = 0.5
 """Metres between the ground's tick marks, which show motion under the following camera."""
@@ -137,6 +139,10 @@ class BipedRenderer:
 
     def _overlay(self, draw: ImageDraw.ImageDraw, terms: Optional[Mapping[str, float]], caption: str) -> None:
         margin = round(0.02 * self.width)
+        # the key to the legs, bottom right, under the ground line (no part of the walker is drawn there)
+        key = (self.width - margin, self.height - 1)
+        draw.rectangle(draw.textbbox(key, LEG_KEY, font=self._font, anchor="rd"), fill=(255, 255, 255))
+        draw.text(key, LEG_KEY, fill=(90, 90, 90), font=self._font, anchor="rd")
         if caption:
             draw.text((self.width / 2, margin), caption, fill=(0, 0, 0), font=self._caption_font, anchor="ma")
         if terms is None:

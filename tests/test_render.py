@@ -120,3 +120,15 @@ def test_gait_diagram_draws_both_legs_footfalls_and_ankles(tmp_path):
         assert (np.abs(pixels.astype(int) - rgb).sum(axis=1) < 10).sum() > 500
     with pytest.raises(Exo2DError, match="at least one step"):
         gait_diagram([], tmp_path / "empty.png")
+
+
+def test_every_frame_carries_the_key_to_the_legs():
+    """Which leg is which: "left leg dark, right leg light", bottom right, below the ground line."""
+    from exo2d.poses import draw_pose
+    from exo2d.render import LEG_KEY
+
+    frame = draw_pose([0.0] * 6).astype(int)
+    corner = frame[-14:, -200:]
+    grey = np.all(np.abs(corner - 90) < 40, axis=2).sum()
+    assert LEG_KEY == "left leg dark, right leg light" and grey > 100
+    assert np.all(frame[-14:, :100] != [90, 90, 90])  # nothing of it on the left, where the feet can be
