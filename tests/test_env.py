@@ -19,6 +19,10 @@ from exo2d.errors import Exo2DError
 from exo2d.reward import GROUND_POS, hip_inclination_deg, reward_terms
 from exo2d.shaping import GaitConfig
 
+# Several tests step on past a fall on purpose (the same physics, compared step by step): the env's warning about
+# that is what a user needs, not these tests (test_stepping_on_after_the_episode_ended_warns_once_per_episode).
+pytestmark = pytest.mark.filterwarnings("ignore:Exo2DEnv.step\\(\\) after the episode ended")
+
 
 def rollout(env, actions, seed):
     obs, _ = env.reset(seed=seed)
