@@ -68,7 +68,13 @@ def solutions(page: Path):
 PAGES_WITH_SOLUTIONS = [page for page in PAGES if solutions(page)]
 
 
-@pytest.mark.parametrize("page", PAGES_WITH_SOLUTIONS, ids=[str(p.relative_to(ROOT)) for p in PAGES_WITH_SOLUTIONS])
+def _solutions_param(page: Path):
+    """A page's solutions as a test; slow when they roll a trained policy out (torch, SB3 and episodes)."""
+    rolls_out = any("load_policy" in code or "roll_out" in code for code in solutions(page))
+    return pytest.param(page, id=str(page.relative_to(ROOT)), marks=[pytest.mark.slow] if rolls_out else [])
+
+
+@pytest.mark.parametrize("page", [_solutions_param(page) for page in PAGES_WITH_SOLUTIONS])
 def test_the_exercises_solutions_run_and_give_their_expected_results(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for i, code in enumerate(solutions(page)):

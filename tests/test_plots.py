@@ -37,6 +37,7 @@ def test_clinical_angles_make_knee_flexion_positive():
     assert plots.clinical_angles(angles) == pytest.approx([10.0, 30.0, 5.0, -5.0, 60.0, -10.0])
 
 
+@pytest.mark.slow
 def test_the_bundled_walkers_gait_cycles_look_like_walking(walk_episode):
     for leg in (0, 1):
         cycles = plots.gait_cycles(walk_episode.infos, leg)
@@ -47,6 +48,7 @@ def test_the_bundled_walkers_gait_cycles_look_like_walking(walk_episode):
         assert abs(mean[0, 1] - mean[-1, 1]) < 10  # a cycle ends where it began
 
 
+@pytest.mark.slow
 def test_the_figures_are_written_as_pngs(tmp_path, walk_episode):
     gait = plots.gait_figure(walk_episode.infos, tmp_path / "gait.png", title="walk")
     rewards = plots.reward_figure(walk_episode.infos, tmp_path / "rewards.png")
