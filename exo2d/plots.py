@@ -56,16 +56,22 @@ def clinical_angles(joint_angles: np.ndarray) -> np.ndarray:
     return degrees * np.array([1.0, -1.0, 1.0, 1.0, -1.0, 1.0])
 
 
-def gait_cycles(infos: Sequence[Mapping[str, Any]], leg: int) -> np.ndarray:
+def _footfalls(infos: Sequence[Mapping[str, Any]]) -> list:
+    """The footfalls ``exo2d.gait`` counts (after a real swing): (time, foot, step length, step time)."""
+    return gait_stats(infos, [0.0] * len(infos), False).footfalls
+
+
+def gait_cycles(infos: Sequence[Mapping[str, Any]], leg: int, footfalls: Any = None) -> np.ndarray:
     """Each complete gait cycle of ``leg`` (0 left, 1 right): its three clinical angles (degrees) resampled to
     ``CYCLE_POINTS`` points from one footfall of that foot to the next, shape (cycles, CYCLE_POINTS, 3).
 
-    Footfalls are those ``exo2d.gait`` counts (after a real swing). Empty when the foot lands fewer than twice.
+    Footfalls are those ``exo2d.gait`` counts (after a real swing; ``footfalls`` if already measured). Empty when
+    the foot lands fewer than twice.
     """
-    stats = gait_stats(infos, [0.0] * len(infos), False)
+    footfalls = _footfalls(infos) if footfalls is None else footfalls
     times = np.array([float(info["time"]) for info in infos])
     angles = clinical_angles(np.array([info["joint_angles"] for info in infos]))[:, 3 * leg:3 * leg + 3]
-    landings = [t for t, foot, _, _ in stats.footfalls if foot == leg]
+    landings = [t for t, foot, _, _ in footfalls if foot == leg]
     cycles = []
     grid = np.linspace(0.0, 1.0, CYCLE_POINTS)
     for start, end in zip(landings[:-1], landings[1:]):
@@ -92,7 +98,8 @@ def gait_figure(infos: Sequence[Mapping[str, Any]], path: PathLike, title: str =
 
     if not infos:
         raise Exo2DError("gait_figure needs the infos of at least one step")
-    cycles = [gait_cycles(infos, leg) for leg in range(2)]
+    footfalls = _footfalls(infos)
+    cycles = [gait_cycles(infos, leg, footfalls) for leg in range(2)]
     if not any(len(c) for c in cycles):
         raise Exo2DError("no complete gait cycle in this episode (no foot landed twice after a swing): "
                          "a longer episode, or a policy that walks")
@@ -118,7 +125,7 @@ def gait_figure(infos: Sequence[Mapping[str, Any]], path: PathLike, title: str =
         ax.axhline(0.0, color="0.6", linewidth=0.6)
     axes[0][0].legend(loc="upper right", fontsize=7)
     _footfall_panel(axes[1][0], infos, times)
-    _step_length_panel(axes[1][1], infos)
+    _step_length_panel(axes[1][1], footfalls)
     _speed_panel(axes[1][2], infos, times)
     if title:
         figure.suptitle(title, fontsize=11)
@@ -141,8 +148,7 @@ def _footfall_panel(ax, infos: Sequence[Mapping[str, Any]], times: np.ndarray) -
     ax.set_title("footfall pattern (bars: stance)", fontsize=10)
 
 
-def _step_length_panel(ax, infos: Sequence[Mapping[str, Any]]) -> None:
-    footfalls = gait_stats(infos, [0.0] * len(infos), False).footfalls
+def _step_length_panel(ax, footfalls: list) -> None:
     for leg, (name, colour) in enumerate(LEG_STYLES):
         mine = [(t, length) for t, foot, length, _ in footfalls if foot == leg]
         if mine:
