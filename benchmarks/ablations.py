@@ -92,6 +92,13 @@ VARIANTS = {
     "quick, whole reference swing moved 300k-450k": dataclasses.replace(
         QUICK, name="quick-late-whole", gait_schedule=GaitSchedule(
             300_000, 450_000, (("swing_knee_peak", 0.25), ("swing_knee_width", 0.12)))),
+    # The slip at lift-off: the slip penalty raised as the reference's knee moves (GaitSchedule moves it too).
+    "walk, slip weight moved 20-50 with the knee": dataclasses.replace(
+        WALK, name="walk-slip50", gait_schedule=GaitSchedule(
+            200_000, 400_000, WALK_GAIT_SCHEDULE.target + (("slip_weight", 50.0),))),
+    "walk, slip weight moved 20-50, whole reference swing": dataclasses.replace(
+        WALK, name="walk-slip50-whole", gait_schedule=GaitSchedule(
+            200_000, 400_000, (("swing_knee_peak", 0.25), ("swing_knee_width", 0.12), ("slip_weight", 50.0)))),
 }
 
 

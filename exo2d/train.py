@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Union
 
+import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO
@@ -68,8 +69,21 @@ def _write_json(path: Path, data: Dict[str, Any]) -> None:
     write_text(path, json.dumps(data, indent=2))
 
 
-def _make_env(config: Dict[str, Any]) -> Exo2DEnv:
-    return Exo2DEnv(config=env_config_from_dict(config))
+TRAINING_INFO = ("distance", "fell")
+"""The info keys training reads (VecMonitor's episode record); the others are dropped before SB3 copies them."""
+
+
+class _TrainingInfo(gym.Wrapper):
+    """Passes on only ``TRAINING_INFO``: SB3's DummyVecEnv deep-copies every info dict of every step, and the
+    env's full info (contacts, joint angles, reward terms, ...) costs 25 us a step to copy (an env step: about 520)."""
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        return observation, reward, terminated, truncated, {key: info[key] for key in TRAINING_INFO}
+
+
+def _make_env(config: Dict[str, Any]) -> gym.Env:
+    return _TrainingInfo(Exo2DEnv(config=env_config_from_dict(config)))
 
 
 def make_vec_env(config: EnvConfig, ppo: PPOConfig, seed: int):
