@@ -351,6 +351,9 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     total = int(steps if steps is not None else preset.total_timesteps)
     if total < 1:
         raise Exo2DError(f"steps must be >= 1, got {total}")
+    if not (isinstance(gif_seconds, (int, float)) and 0 < gif_seconds <= 3600):  # checked before hours of training
+        raise Exo2DError(f"gif_seconds (each checkpoint's GIF) must be a number of seconds > 0 and <= 3600, "
+                         f"got {gif_seconds!r}")
     ppo_config = preset.ppo
     if n_envs is not None:  # a minibatch cannot be larger than the rollout: it shrinks with fewer envs
         ppo_config = replace(ppo_config, n_envs=n_envs,

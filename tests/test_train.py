@@ -291,3 +291,36 @@ def test_a_gait_schedule_is_checked():
         GaitSchedule(start_steps=10, end_steps=10, target=())
     with pytest.raises(Exo2DError, match="'clock_hz' is not a GaitConfig field it can move"):
         GaitSchedule(start_steps=0, end_steps=10, target=(("clock_hz", 1.0),))
+
+
+@pytest.mark.parametrize("seconds", [0, -1.0, float("nan"), "6"])
+def test_a_bad_gif_length_is_refused_before_anything_is_written(tmp_path, seconds):
+    with pytest.raises(Exo2DError, match=r"gif_seconds .* must be a number of seconds > 0 and <= 3600, got"):
+        train(tiny(), tmp_path / "run", steps=512, progress_bar=False, gif_seconds=seconds)
+    assert not (tmp_path / "run").exists()
+
+
+def test_training_envs_pass_on_only_what_training_reads():
+    """SB3 deep-copies every info of every step: the training envs keep the episode record's keys only, and
+    the episode record (VecMonitor) still has its distance and fall."""
+    import dataclasses
+
+    from exo2d.train import TRAINING_INFO, make_vec_env
+
+    config = dataclasses.replace(get_preset("case-report").env_config(), max_episode_seconds=1.0)
+    vec = make_vec_env(config, TINY, seed=0)
+    vec.reset()
+    ended = None
+    for _ in range(400):
+        _, _, dones, infos = vec.step(np.zeros((TINY.n_envs, 6), dtype=np.float32))
+        for done, info in zip(dones, infos):
+            extra = {"TimeLimit.truncated", "terminal_observation", "episode"}
+            assert set(info) <= set(TRAINING_INFO) | extra
+            assert set(TRAINING_INFO) <= set(info)
+            if done:
+                ended = info
+        if ended:
+            break
+    assert ended is not None, "no 1 s episode ended in 400 steps"
+    assert {"distance", "fell", "r", "l"} <= set(ended["episode"])
+    vec.close()
