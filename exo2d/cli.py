@@ -242,6 +242,10 @@ def _cmd_har_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+SHIPPED_SCHEDULES = {"sample": "har_schedule.csv", "transition": "har_transition.csv"}
+"""The IMU schedules shipped in exo2d/data (``exo2d.imu.make_schedule`` of DEFAULT_ and TRANSITION_SCHEDULE)."""
+
+
 def _cmd_har_walk(args: argparse.Namespace) -> int:
     from .har import HARModel
     from .har_loop import har_walk, load_schedule
@@ -252,10 +256,10 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
         check_file(args.gif)
     # The CSV first, the models (and torch with them) after: a bad CSV is reported in a second, not after 10.
     schedule = args.schedule
-    if schedule == "sample":
+    if schedule in SHIPPED_SCHEDULES:
         from pathlib import Path
 
-        schedule = Path(__file__).resolve().parent / "data" / "har_schedule.csv"
+        schedule = Path(__file__).resolve().parent / "data" / SHIPPED_SCHEDULES[schedule]
     recording = load_schedule(schedule)  # at 50 Hz: the times of a file without a time column
     har_path = args.har or bundled_har_model()
     model = HARModel.load(har_path, trust=args.trust) if args.labels == "har" else None
@@ -318,6 +322,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
         print(json.dumps({"rows": [{k: clean(v) for k, v in r.items()} for r in result["rows"]],
                           "adaptation": [{k: clean(v) for k, v in a.items()} for a in result["adaptation"]],
+                          "course": [{k: clean(v) for k, v in c.items()} for c in result["course"]],
                           "config": result["config"]}, indent=2))
     else:
         print(tables)
@@ -403,7 +408,9 @@ def build_parser() -> argparse.ArgumentParser:
                                           "complete and the label goes into the policy's observation; the terrain "
                                           "follows the CSV's activity column. " + trust)
     har_walk.add_argument("schedule", metavar="SCHEDULE.csv", nargs="?", default="sample",
-                          help="IMU CSV with an activity column (default: 'sample', the shipped 34 s schedule)")
+                          help="IMU CSV with an activity column, or a shipped one: 'sample' (the default, 34 s: walk, "
+                               "stairs down, walk, stairs up) or 'transition' (28 s: walk, stairs up, a landing, "
+                               "stairs down, walk)")
     har_walk.add_argument("--policy", default="har-walk", metavar="MODEL",
                           help="a policy trained with activities (default: the bundled har-walk)")
     har_walk.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")

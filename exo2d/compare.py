@@ -23,6 +23,11 @@ means over the last 3 s (``settle_speed_mps``, ``settle_stability_cm``). An
 episode that stays up but never settles counts as settling when that last 3 s
 window begins, and the controller's time is then a lower bound
 (``adaptation_entry``).
+
+The transition course (``course``, the stairs issue's walk -> stairs up ->
+landing -> stairs down -> walk) is one episode per seed of that whole schedule,
+the ground following the true activity and the label streamed from the IMU as
+on the rows; it counts the falls, and in which section each came (``run_course``).
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from .activity import HAR_LABEL_TO_ACTIVITY, ActivityConfig
 from .checks import Count, Number, Positive, validate
 from .errors import Exo2DError
 from .gait import gait_stats, symmetry_measures
+from .imu import TRANSITION_SCHEDULE
 
 if TYPE_CHECKING:  # pragma: no cover
     from .env import EnvConfig
@@ -74,6 +80,9 @@ class CompareConfig:
     """Incline of the slopes, walked up and down (degrees)."""
     adaptation_schedule: Tuple[Tuple[str, float], ...] = (("walking", 8.0), ("stairs_up", 12.0))
     """(HAR label, seconds) of the adaptation test."""
+    course: Tuple[Tuple[str, float], ...] = TRANSITION_SCHEDULE
+    """(HAR label, seconds) of the transition course, one episode: walk, stairs up, a landing, stairs down, walk.
+    The ground follows the true activity; each controller is told what it is told on the rows."""
     settle_window_s: Positive = 1.0
     """Moving-mean window of the settling test (s)."""
     settle_speed_mps: Positive = 0.1
@@ -84,10 +93,25 @@ class CompareConfig:
     """The final level is the mean over the last this many seconds (s)."""
 
     def __post_init__(self) -> None:
+        for name in ("adaptation_schedule", "course"):
+            _check_schedule(name, getattr(self, name))
         validate(self, says={**{name: name for name in ("episodes", "seconds", "seed")},
                              "stair_rise_m": "the stair rise "
                                              "(--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
                              "slope_deg": "the slope (--slope)"})
+
+
+def _check_schedule(name: str, schedule: Tuple[Tuple[str, float], ...]) -> None:
+    """A schedule is (HAR label, seconds) pairs of labels the walker has ground for."""
+    least = 2 if name == "adaptation_schedule" else 1  # adaptation needs a change
+    if len(schedule) < least:
+        raise Exo2DError(f"CompareConfig.{name} must list at least {least} (HAR label, seconds) pair"
+                         f"{'s' if least > 1 else ''}, got {schedule!r}")
+    for k, pair in enumerate(schedule):
+        if len(pair) != 2 or pair[0] not in HAR_LABEL.values() or not (isinstance(pair[1], (int, float))
+                                                                      and 0 < pair[1] <= 3600):
+            raise Exo2DError(f"CompareConfig.{name}[{k}] must be (HAR label, seconds) with a label of "
+                             f"{', '.join(HAR_LABEL.values())} and 0 < seconds <= 3600, got {pair!r}")
 
 
 @dataclass
@@ -263,6 +287,10 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
                                                        latest_s=schedule_s - config.final_s - change_s)
         if progress:
             progress(f"{controller.name}: adaptation {adaptation[controller.name]['adaptation_s']:.2f} s")
+    course = {controller.name: run_course(controller, config, har_model) for controller in controllers}
+    if progress:
+        for entry in course.values():
+            progress(f"{entry['controller']}: course falls {entry['fell']}/{entry['episodes']}")
     rows = []
     for controller in controllers:
         for activity in activities:
@@ -294,7 +322,48 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
                 progress(f"{controller.name:6s} {activity:11s} {row['speed_mps']:5.2f} m/s  "
                          f"{row['metabolic_j_per_kg']:5.2f} J/kg/s  {row['stability_cm']:5.2f} cm  "
                          f"falls {row['fall_rate']:.0%}")
-    return {"rows": rows, "adaptation": list(adaptation.values()), "config": asdict(config)}
+    return {"rows": rows, "adaptation": list(adaptation.values()), "course": list(course.values()),
+            "config": asdict(config)}
+
+
+def run_course(controller: Controller, config: CompareConfig = CompareConfig(), har_model: Any = None
+               ) -> Dict[str, Any]:
+    """The transition course (``CompareConfig.course``) for ``config.episodes`` episodes of one controller.
+
+    Returns ``fell`` (episodes that fell) and ``fall_rate``, ``falls_by_section``
+    (per course section, the falls in it: the section is the true activity's,
+    by time), ``finished`` (episodes that reached the end of the schedule), and
+    the mean and spread of the distance walked (``distance_m``, ``distance_std_m``).
+    """
+    from .imu import schedule_recording
+
+    if har_model is None and controller.labelled:
+        from .har import HARModel
+        from .policies import bundled_har_model
+
+        har_model = HARModel.load(bundled_har_model())
+    ends = np.cumsum([seconds for _, seconds in config.course])
+    falls_by_section = [0] * len(config.course)
+    distances, fell = [], 0
+    for k in range(config.episodes):
+        recording = schedule_recording(config.course, subject=7 + k, seed=config.seed + k)
+        infos, _ = _run(controller, "walk", float(ends[-1]), config.seed + k, config, recording, har_model,
+                        labels="har" if controller.labelled else "none")
+        last = infos[-1]
+        distances.append(float(last["distance"]))
+        if last["fell"] or last["physics_blowup"]:
+            fell += 1
+            falls_by_section[min(int(np.searchsorted(ends, last["time"], side="left")), len(ends) - 1)] += 1
+    return {
+        "controller": controller.name,
+        "episodes": config.episodes,
+        "fell": fell,
+        "fall_rate": fell / config.episodes,
+        "falls_by_section": falls_by_section,
+        "finished": config.episodes - fell,
+        "distance_m": float(np.mean(distances)),
+        "distance_std_m": float(np.std(distances)),
+    }
 
 
 def _cell(mean: float, std: float, digits: int = 2) -> str:
@@ -328,6 +397,14 @@ def markdown_tables(result: Dict[str, Any]) -> str:
         at_least = ">= " if a.get("lower_bound") and math.isfinite(a["adaptation_s"]) else ""
         lines.append(f"| {a['controller']} | {at_least}{_cell(a['adaptation_s'], a['adaptation_std_s'])} | "
                      f"{a['settled']}/{a['episodes']} | {a['fell']}/{a['episodes']} | {delay} |")
+    if "course" in result:
+        sections = [f"{label} {seconds:g} s" for label, seconds in result["config"]["course"]]
+        lines += ["", f"Transition course ({', '.join(sections)}; one episode each):", "",
+                  "| controller | falls | falls per section | distance (m) |", "|---|---|---|---|"]
+        for entry in result["course"]:
+            lines.append(f"| {entry['controller']} | {entry['fell']}/{entry['episodes']} | "
+                         f"{' / '.join(str(n) for n in entry['falls_by_section'])} | "
+                         f"{_cell(entry['distance_m'], entry['distance_std_m'], 1)} |")
     c = result["config"]
     lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds "
                   f"{c['seed']}-{c['seed'] + c['episodes'] - 1}); "

@@ -199,8 +199,9 @@ class HarWalkResult:
 
     def summary(self) -> str:
         end = "fell" if self.fell else "did not fall"
+        right = f"{self.label_accuracy:.0%} right" if self.events else "none complete yet"
         return (f"{self.time_s:.1f} s, {self.distance_m:+.2f} m, {end}; {len(self.events)} windows classified, "
-                f"{self.label_accuracy:.0%} right; the policy was told the true activity "
+                f"{right}; the policy was told the true activity "
                 f"{self.told_correct_fraction:.0%} of the time")
 
 

@@ -259,6 +259,11 @@ DEFAULT_SCHEDULE: Tuple[Tuple[str, float], ...] = (
     ("walking", 8.0), ("stairs_down", 10.0), ("walking", 8.0), ("stairs_up", 8.0),
 )
 """A 34 s walk: walk, go down stairs, walk, climb stairs ((activity, seconds) pairs)."""
+TRANSITION_SCHEDULE: Tuple[Tuple[str, float], ...] = (
+    ("walking", 5.0), ("stairs_up", 8.0), ("walking", 3.0), ("stairs_down", 8.0), ("walking", 4.0),
+)
+"""The transition course, 28 s: walk, climb stairs, a landing, go down stairs, walk (``exo2d har-walk transition``,
+and the course of ``exo2d compare``)."""
 
 
 def schedule_recording(schedule: Sequence[Tuple[str, float]] = DEFAULT_SCHEDULE, subject: int = 7, seed: int = 1,

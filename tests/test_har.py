@@ -430,6 +430,20 @@ def test_the_shipped_schedule_is_what_make_schedule_writes(tmp_path):
     assert make_schedule(tmp_path / "s.csv").read_bytes() == shipped.read_bytes()
 
 
+def test_the_shipped_transition_course_is_what_make_schedule_writes(tmp_path):
+    from pathlib import Path
+
+    import exo2d
+    from exo2d.cli import SHIPPED_SCHEDULES
+    from exo2d.imu import TRANSITION_SCHEDULE, make_schedule
+
+    shipped = Path(exo2d.__file__).resolve().parent / "data" / SHIPPED_SCHEDULES["transition"]
+    assert make_schedule(tmp_path / "t.csv", TRANSITION_SCHEDULE).read_bytes() == shipped.read_bytes()
+    recording = har.read_csv(shipped, require_activity=True)
+    changes = [a for k, a in enumerate(recording.activities) if k == 0 or a != recording.activities[k - 1]]
+    assert changes == ["walking", "stairs_up", "walking", "stairs_down", "walking"]
+
+
 # -- faults in the files a student brings ---------------------------------------------------------------
 
 

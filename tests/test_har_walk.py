@@ -13,6 +13,7 @@ import pytest
 from exo2d.activity import ACTIVITIES, ActivityConfig, activity_of_label
 from exo2d.baseline import PDConfig, PDWalker, pd_env_options
 from exo2d.env import EnvConfig, Exo2DEnv, observation_names
+from exo2d.errors import Exo2DError
 from exo2d.har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm, support_base,
                               zero_moment_point)
 from exo2d.presets import env_config_from_dict, env_config_to_dict, get_preset
@@ -417,6 +418,44 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
                             "step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction",
                             "flight_fraction", "step_through"}
         assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
+    assert [c["controller"] for c in data["course"]] == ["pd", "rl", "har-rl"]
+    assert [tuple(pair) for pair in config["course"]] == [("walking", 5.0), ("stairs_up", 8.0), ("walking", 3.0),
+                                                          ("stairs_down", 8.0), ("walking", 4.0)]
+    for entry in data["course"]:
+        assert sum(entry["falls_by_section"]) == entry["fell"] == entry["episodes"] - entry["finished"]
+        assert len(entry["falls_by_section"]) == 5 and entry["distance_m"] > 0
+
+
+@pytest.mark.slow
+def test_the_course_counts_each_fall_in_the_section_it_came_in():
+    """Real physics: the PD walker walks 3 s of level ground, then falls on 15 cm stairs, in every episode."""
+    from dataclasses import asdict
+
+    from exo2d.compare import CompareConfig, load_controllers, markdown_tables, run_course
+
+    pd = load_controllers()[0]
+    config = CompareConfig(episodes=2, course=(("walking", 3.0), ("stairs_up", 8.0)))
+    entry = run_course(pd, config)
+    assert entry["controller"] == "pd" and entry["episodes"] == 2
+    assert entry["falls_by_section"] == [0, 2] and entry["fell"] == 2 and entry["finished"] == 0
+    assert entry["distance_m"] > 1.0  # it walked the level part before the stairs
+    text = markdown_tables({"rows": [], "adaptation": [], "course": [entry], "config": asdict(config)})
+    assert "Transition course (walking 3 s, stairs_up 8 s; one episode each):" in text
+    assert "| pd | 2/2 | 0 / 2 |" in text
+
+
+@pytest.mark.parametrize("course, message", [
+    ((), r"CompareConfig.course must list at least 1 \(HAR label, seconds\) pair"),
+    ((("flying", 3.0),), r"CompareConfig.course\[0\] must be \(HAR label, seconds\) with a label of walking, "),
+    ((("walking", 3.0), ("stairs_up", 0.0)), r"CompareConfig.course\[1\] must be .* 0 < seconds <= 3600, got"),
+])
+def test_a_bad_course_is_refused_by_name(course, message):
+    from exo2d.compare import CompareConfig
+
+    with pytest.raises(Exo2DError, match=message):
+        CompareConfig(course=course)
+    with pytest.raises(Exo2DError, match="adaptation_schedule must list at least 2"):
+        CompareConfig(adaptation_schedule=(("walking", 8.0),))
 
 
 def test_compare_takes_the_terrain_in_the_users_words_and_refuses_a_bad_one_before_any_work():
@@ -436,6 +475,13 @@ def test_har_walk_draws_a_gif(tmp_path):
     assert "windows classified" in result.stdout
     with Image.open(out) as gif:
         assert gif.n_frames >= 40
+
+
+@pytest.mark.slow
+def test_har_walk_walks_the_shipped_transition_course():
+    result = run("har-walk", "transition", "--seconds", "2")
+    assert result.returncode == 0, result.stderr
+    assert "through" in result.stdout and "har_transition.csv" in result.stdout
 
 
 @pytest.mark.slow
