@@ -301,8 +301,9 @@ WALK_ENV: Dict[str, Any] = {
 }
 
 WALK_GAIT_SCHEDULE = GaitSchedule(start_steps=200_000, end_steps=400_000,
-                                  target=(("swing_knee_peak", 0.28), ("swing_knee_width", 0.105)))
-"""The walk's reference curriculum: the swing knee bends earlier once the walk is learned."""
+                                  target=(("swing_knee_peak", 0.28), ("swing_knee_width", 0.105),
+                                          ("slip_weight", 50.0)))
+"""The walk's reference curriculum: once the walk is learned, the swing knee bends earlier and slip costs more."""
 
 WALK = Preset(
     name="walk",
