@@ -269,16 +269,15 @@ WALK_CHANGES: Tuple[Change, ...] = (
     Change("a planted foot's slip speed at its contact points is penalised (R_slip, 20 per m/s)",
            "without it the walker skates, sliding its push-off toe along the ground (0.9 steps/s, 27 cm of slip "
            "a step); at 10 per m/s seed 1 still slid 12 cm a step, at 20 the slip is 2-5 cm"),
-    Change("the reference swing bends the knee earlier as training goes on (a curriculum, GaitSchedule): from 200k "
-           "to 400k steps the knee's peak moves from 35 % to 28 % of the swing and its bend widens from 0.090 to 0.105 "
-           "of a stride, so the reference foot clears the ground sooner after toe-off",
+    Change("the reference swing bends the knee earlier, and a slipping foot costs more, as training goes on (a "
+           "curriculum, GaitSchedule): from 200k to 400k steps the knee's peak moves from 35 % to 28 % of the swing, "
+           "its bend widens from 0.090 to 0.105 of a stride, and R_slip's weight rises from 20 to 50 per m/s",
            "the reference's swing foot is 8 cm into the ground at toe-off, and a policy that keeps it drags the foot "
            "forward as it lifts off (12-15 cm of slip a step on 4 of 6 benchmark seeds). The earlier knee from the "
            "start fixed the slip on 2 tuning seeds but 0 of 6 benchmark seeds learned to walk; moved in after the walk "
-           "is learned, seed 0 slid 2.5 cm a step (12.0 without); moved further (to 25 % and 0.12) seed 0 fell in 1 "
-           "of 3 episodes, and moved later (250k-500k) it walked at 0.87 m/s. In the learning benchmark (seeds 0-2 of "
-           "walk and quick) the slip fell from a mean of 8.5 to 5.9 cm a step and 3 of 6 seeds met every target "
-           "(2 without)"),
+           "is learned, 3 of 6 seeds met every target (slip 2.4-9.7 cm a step, a mean of 5.9). A slip weight of 40 "
+           "from the start stopped 2 of 2 seeds learning at all; raised with the knee, the slip is 1.8-3.7 cm a step "
+           "on every benchmark seed and 6 of 6 seeds meet every gait target"),
     Change("the reference swing dorsiflexes the ankle 12 degrees (GaitConfig.swing_ankle_deg), lifting the toes "
            "through mid-swing as the ankle does in normal walking after push-off",
            "without it (the learning benchmark, seeds 0-2 of walk and quick) a first 10 m walk came at 250k-480k "
