@@ -24,8 +24,8 @@ episode that stays up but never settles counts as settling when that last 3 s
 window begins, and the controller's time is then a lower bound
 (``adaptation_entry``).
 
-The transition course (``course``, the stairs issue's walk -> stairs up ->
-landing -> stairs down -> walk) is one episode per seed of that whole schedule,
+The transition course (``course``: walk -> stairs up -> a landing -> stairs
+down -> walk, a wearer's errand in one episode) is one episode per seed of it,
 the ground following the true activity and the label streamed from the IMU as
 on the rows; it counts the falls, and in which section each came (``run_course``).
 """
