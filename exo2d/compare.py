@@ -93,17 +93,16 @@ class CompareConfig:
     """The final level is the mean over the last this many seconds (s)."""
 
     def __post_init__(self) -> None:
-        for name in ("adaptation_schedule", "course"):
-            _check_schedule(name, getattr(self, name))
+        _check_schedule("adaptation_schedule", self.adaptation_schedule, least=2)  # it needs a change
+        _check_schedule("course", self.course, least=1)
         validate(self, says={**{name: name for name in ("episodes", "seconds", "seed")},
                              "stair_rise_m": "the stair rise "
                                              "(--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
                              "slope_deg": "the slope (--slope)"})
 
 
-def _check_schedule(name: str, schedule: Tuple[Tuple[str, float], ...]) -> None:
-    """A schedule is (HAR label, seconds) pairs of labels the walker has ground for."""
-    least = 2 if name == "adaptation_schedule" else 1  # adaptation needs a change
+def _check_schedule(name: str, schedule: Tuple[Tuple[str, float], ...], least: int) -> None:
+    """A schedule is at least ``least`` (HAR label, seconds) pairs of labels the walker has ground for."""
     if len(schedule) < least:
         raise Exo2DError(f"CompareConfig.{name} must list at least {least} (HAR label, seconds) pair"
                          f"{'s' if least > 1 else ''}, got {schedule!r}")
@@ -253,16 +252,24 @@ def adaptation_entry(controller: str, settle_times: Sequence[float], falls: int,
     }
 
 
+def _har_model_or_bundled(har_model: Any) -> Any:
+    """``har_model``, or the shipped SVM when it is None."""
+    if har_model is not None:
+        return har_model
+    from .har import HARModel
+    from .policies import bundled_har_model
+
+    return HARModel.load(bundled_har_model())
+
+
 def compare(controllers: Optional[List[Controller]] = None, config: CompareConfig = CompareConfig(),
             har_model: Any = None, activities: Sequence[str] = COMPARE_ACTIVITIES,
             progress: Optional[Callable[[str], None]] = None) -> Dict[str, Any]:
     """Run the comparison; returns ``{"rows": [...], "adaptation": [...], "config": {...}}``."""
-    from .har import HARModel
     from .imu import schedule_recording
-    from .policies import bundled_har_model
 
     controllers = controllers if controllers is not None else load_controllers()
-    har_model = har_model if har_model is not None else HARModel.load(bundled_har_model())
+    har_model = _har_model_or_bundled(har_model)
     adaptation: Dict[str, Dict[str, Any]] = {}
     change_s = config.adaptation_schedule[0][1]
     schedule_s = sum(s for _, s in config.adaptation_schedule)
@@ -337,11 +344,7 @@ def run_course(controller: Controller, config: CompareConfig = CompareConfig(), 
     """
     from .imu import schedule_recording
 
-    if har_model is None and controller.labelled:
-        from .har import HARModel
-        from .policies import bundled_har_model
-
-        har_model = HARModel.load(bundled_har_model())
+    har_model = _har_model_or_bundled(har_model)
     ends = np.cumsum([seconds for _, seconds in config.course])
     falls_by_section = [0] * len(config.course)
     distances, fell = [], 0
