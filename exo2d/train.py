@@ -94,7 +94,7 @@ def make_vec_env(config: EnvConfig, ppo: PPOConfig, seed: int):
     envs = [factory] * ppo.n_envs
     vec = SubprocVecEnv(envs) if ppo.subprocess else DummyVecEnv(envs)
     vec.seed(seed)
-    return VecMonitor(vec, info_keywords=("distance", "fell"))
+    return VecMonitor(vec, info_keywords=TRAINING_INFO)
 
 
 @dataclass
