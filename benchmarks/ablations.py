@@ -85,6 +85,9 @@ VARIANTS = {
     "walk without phase mirroring": (600_000, _walk(mirror_phase=False)),
     # The case report's leg alternation (only the moving leg driven, the stance leg braked, every step):
     "walk with the paper's leg alternation": (600_000, _walk(alternate_legs=True, switch_rule="step")),
+    # ... and with walk's whole training (its reference and slip curriculum), as the symmetric-walk issue asks:
+    "walk with the paper's leg alternation and walk's curriculum": dataclasses.replace(
+        WALK, name="walk-alternating", env=_walk(alternate_legs=True, switch_rule="step")),
     "walk": (None, None),
     # Presets whose training, not their env, changes (a whole Preset): quick's reference curriculum moved later.
     "quick, reference moved 300k-450k": dataclasses.replace(
