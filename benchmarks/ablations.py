@@ -102,6 +102,16 @@ VARIANTS = {
     "walk, slip weight moved 20-50, whole reference swing": dataclasses.replace(
         WALK, name="walk-slip50-whole", gait_schedule=GaitSchedule(
             200_000, 400_000, (("swing_knee_peak", 0.25), ("swing_knee_width", 0.12), ("slip_weight", 50.0)))),
+    # Wall time: fewer steps to the gait. quick with more gradient steps per rollout, its curriculum moved earlier.
+    "quick, 10 epochs of 512, 250k steps": dataclasses.replace(
+        QUICK, name="quick-e10b512", ppo=dataclasses.replace(QUICK.ppo, n_epochs=10, batch_size=512),
+        total_timesteps=250_000, gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
+    "quick, 10 epochs of 1024, 250k steps": dataclasses.replace(
+        QUICK, name="quick-e10b1024", ppo=dataclasses.replace(QUICK.ppo, n_epochs=10, batch_size=1024),
+        total_timesteps=250_000, gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
+    "quick, 250k steps": dataclasses.replace(
+        QUICK, name="quick-250k", total_timesteps=250_000,
+        gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
 }
 
 

@@ -6,7 +6,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Callable, Dict, List, Optional, Tuple
+from typing import Annotated, Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import gymnasium as gym
 import numpy as np
@@ -27,6 +27,8 @@ from .terrain import Course, Terrain
 
 ACTION_MODES = ("torque", "position", "residual")
 """What an action means: joint torques, joint-angle targets, or target offsets from the gait clock's reference pose."""
+LEAN_INFO = ("distance", "fell", "physics_blowup", "time", "flight", "too_slow")
+"""The info keys ``Exo2DEnv.keep_info`` can keep (the cheap ones; flight and too_slow are absent after a blow-up)."""
 SWITCH_RULES = ("step", "timer", "touchdown", "clock")
 """When the moving leg changes: every control step, every ``switch_period_s``, on touchdown, or with the gait clock."""
 REWARD_MODELS = ("case_report", "har", "both")
@@ -300,7 +302,8 @@ class Exo2DEnv(gym.Env):
     ``foot_contacts`` (left, right), ``foot_slip_speed`` (horizontal speed of each
     sole at its contact points, m/s), ``ankles`` (world x, y of the left and
     right ankle, m), ``sole_heights`` (each sole's lowest point above the ground,
-    m), ``flight`` and ``too_slow``.
+    m), ``flight`` and ``too_slow``. ``keep_info(keys)`` keeps only some of the
+    cheap ones (``LEAN_INFO``), as training does.
 
     ## Beyond the case report (all off by default)
     ``action_mode="position"`` (joint-angle targets) or ``"residual"`` (offsets
@@ -378,6 +381,8 @@ class Exo2DEnv(gym.Env):
         self._activity: Optional[str] = None
         self._label: Optional[str] = None
         self._reference: GaitConfig = config.gait
+        self._pose_cache: Tuple[Any, ...] = ()  # (time, reference, blend from, blend start, pose) of the last pose
+        self._info_keys: Optional[Tuple[str, ...]] = None  # keep_info: step's info holds only these
         self._blend_from: Optional[GaitConfig] = None
         self._blend_start = 0.0
         self._measures: Dict[str, float] = {}
@@ -417,7 +422,20 @@ class Exo2DEnv(gym.Env):
         self._reference = new
 
     def _reference_pose(self, time: float) -> Tuple[float, ...]:
-        """The six reference joint angles at ``time`` (s): the current mode's, blended in from the last one's."""
+        """The six reference joint angles at ``time`` (s): the current mode's, blended in from the last one's.
+
+        The last pose is kept: a step asks for the pose at its start, which the
+        step before asked for as its end (the same time to the bit, mostly).
+        """
+        key = (time, self._reference, self._blend_from, self._blend_start)
+        cache = self._pose_cache
+        if cache and cache[0] == time and cache[1] is key[1] and cache[2] is key[2] and cache[3] == key[3]:
+            return cache[4]
+        pose = self._blended_pose(time)
+        self._pose_cache = (*key, pose)
+        return pose
+
+    def _blended_pose(self, time: float) -> Tuple[float, ...]:
         pose = reference_pose(time * self.config.gait.clock_hz, self._reference)
         if self._blend_from is None:
             return pose
@@ -525,9 +543,7 @@ class Exo2DEnv(gym.Env):
         self._next_activity()
         # 7. what the policy sees, and the info
         self._last_obs = self._observation()
-        info = self._info(moving, fell=fell, blowup=False)
-        info["flight"] = flight
-        info["too_slow"] = too_slow
+        info = self._info(moving, fell=fell, blowup=False, flight=flight, too_slow=too_slow)
         if self.render_mode == "human" and not (flight or too_slow):
             self.render()
         self._ended = fell or flight or too_slow or truncated
@@ -910,7 +926,28 @@ class Exo2DEnv(gym.Env):
         """The true activity now (None without activities)."""
         return self._activity
 
-    def _info(self, moving: int, fell: bool, blowup: bool) -> Dict[str, Any]:
+    def keep_info(self, keys: Optional[Sequence[str]]) -> None:
+        """From now on ``step``'s info holds only ``keys`` (some of ``LEAN_INFO``); None: the whole info again.
+
+        Training reads two keys (``exo2d.train.TRAINING_INFO``); building the
+        whole info (contacts, joint angles, ankles, sole heights, reward terms)
+        costs about a tenth of a step.
+        """
+        if keys is not None:
+            unknown = [key for key in keys if key not in LEAN_INFO]
+            if unknown:
+                raise Exo2DError(f"keep_info: {unknown[0]!r} is not one of the info keys it can keep "
+                                 f"({', '.join(LEAN_INFO)})")
+            keys = tuple(keys)
+        self._info_keys = keys
+
+    def _info(self, moving: int, fell: bool, blowup: bool, flight: Optional[bool] = None,
+              too_slow: Optional[bool] = None) -> Dict[str, Any]:
+        """The step's info; ``flight`` and ``too_slow`` are left out where None (a physics blow-up)."""
+        if self._info_keys is not None:
+            lean = {"distance": self.distance, "fell": fell, "physics_blowup": blowup, "time": self._time,
+                    "flight": flight, "too_slow": too_slow}
+            return {key: lean[key] for key in self._info_keys if lean[key] is not None}
         info: Dict[str, Any] = dict(self._measures)
         if self._activity is not None:
             info.update(activity=self._activity, activity_label=self._label)
@@ -924,6 +961,8 @@ class Exo2DEnv(gym.Env):
             "time": self._time,
             **self._feet_info(),
         })
+        if flight is not None:
+            info.update(flight=flight, too_slow=too_slow)
         return info
 
     def _feet_info(self) -> Dict[str, np.ndarray]:
@@ -938,4 +977,4 @@ class Exo2DEnv(gym.Env):
         }
 
 
-__all__ = ["Exo2DEnv", "EnvConfig", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names", "observation_table"]
+__all__ = ["Exo2DEnv", "EnvConfig", "LEAN_INFO", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names", "observation_table"]

@@ -73,17 +73,13 @@ TRAINING_INFO = ("distance", "fell")
 """The info keys training reads (VecMonitor's episode record); the others are dropped before SB3 copies them."""
 
 
-class _TrainingInfo(gym.Wrapper):
-    """Passes on only ``TRAINING_INFO``: SB3's DummyVecEnv deep-copies every info dict of every step, and the
-    env's full info (contacts, joint angles, reward terms, ...) costs 25 us a step to copy (an env step: about 520)."""
-
-    def step(self, action):
-        observation, reward, terminated, truncated, info = self.env.step(action)
-        return observation, reward, terminated, truncated, {key: info[key] for key in TRAINING_INFO}
-
-
 def _make_env(config: Dict[str, Any]) -> gym.Env:
-    return _TrainingInfo(Exo2DEnv(config=env_config_from_dict(config)))
+    """A training env whose step info holds only ``TRAINING_INFO``: the env's whole info (contacts, joint angles,
+    reward terms, ...) costs about a tenth of a step to build, and SB3's DummyVecEnv deep-copies every info dict of
+    every step (25 us a step for the whole one)."""
+    env = Exo2DEnv(config=env_config_from_dict(config))
+    env.keep_info(TRAINING_INFO)
+    return env
 
 
 def make_vec_env(config: EnvConfig, ppo: PPOConfig, seed: int):

@@ -141,6 +141,30 @@ def test_info_reward_terms_are_the_reward_of_the_moving_leg():
             break
 
 
+def test_keep_info_keeps_only_the_keys_asked_for_and_changes_nothing_else():
+    from exo2d.presets import WALK
+    from exo2d.train import TRAINING_INFO
+
+    full, lean = Exo2DEnv(config=WALK.env_config()), Exo2DEnv(config=WALK.env_config())
+    lean.keep_info(TRAINING_INFO)
+    for env in (full, lean):
+        env.reset(seed=3)
+    for action in random_actions(60, seed=3):
+        obs_f, reward_f, term_f, trunc_f, info_f = full.step(action)
+        obs_l, reward_l, term_l, trunc_l, info_l = lean.step(action)
+        assert np.array_equal(obs_f, obs_l) and reward_f == reward_l and (term_f, trunc_f) == (term_l, trunc_l)
+        assert set(info_l) == set(TRAINING_INFO)
+        assert all(info_l[key] == info_f[key] for key in TRAINING_INFO)
+        if term_f or trunc_f:
+            break
+    lean.keep_info(("flight", "time"))
+    assert set(lean.step(np.zeros(6, dtype=np.float32))[4]) == {"flight", "time"}
+    lean.keep_info(None)
+    assert set(lean.step(np.zeros(6, dtype=np.float32))[4]) == set(info_f)
+    with pytest.raises(Exo2DError, match="'joint_angles' is not one of the info keys it can keep"):
+        lean.keep_info(["distance", "joint_angles"])
+
+
 @pytest.mark.parametrize("rule", ["step", "timer", "touchdown"])
 def test_zero_torque_stands_on_the_stance_springs_or_falls_cleanly(rule):
     env = Exo2DEnv(switch_rule=rule, max_episode_seconds=3.0)
