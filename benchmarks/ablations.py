@@ -109,6 +109,12 @@ VARIANTS = {
     "quick, 10 epochs of 1024, 250k steps": dataclasses.replace(
         QUICK, name="quick-e10b1024", ppo=dataclasses.replace(QUICK.ppo, n_epochs=10, batch_size=1024),
         total_timesteps=250_000, gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
+    "quick, initial log std -1, 250k steps": dataclasses.replace(
+        QUICK, name="quick-std-1", ppo=dataclasses.replace(QUICK.ppo, log_std_init=-1.0), total_timesteps=250_000,
+        gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
+    "quick, reference grown in over 1 s, 250k steps": dataclasses.replace(
+        QUICK, name="quick-ramp1", env={**QUICK.env, "gait": {**QUICK.env["gait"], "start_ramp_s": 1.0}},
+        total_timesteps=250_000, gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
     "quick, 250k steps": dataclasses.replace(
         QUICK, name="quick-250k", total_timesteps=250_000,
         gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),

@@ -436,6 +436,14 @@ class Exo2DEnv(gym.Env):
         return pose
 
     def _blended_pose(self, time: float) -> Tuple[float, ...]:
+        pose = self._mode_pose(time)
+        ramp = self.config.gait.start_ramp_s
+        if ramp > 0 and time < ramp:  # the episode's start: the reference grows from standing
+            weight = max(time, 0.0) / ramp
+            return tuple(weight * q for q in pose)
+        return pose
+
+    def _mode_pose(self, time: float) -> Tuple[float, ...]:
         pose = reference_pose(time * self.config.gait.clock_hz, self._reference)
         if self._blend_from is None:
             return pose

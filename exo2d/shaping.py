@@ -57,6 +57,9 @@ class GaitConfig:
     one: a step of one tread, the hip and knee flexed about 60 degrees at landing, the knee 95 in swing."""
     slip_weight: NonNegative = 0.0
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
+    start_ramp_s: Annotated[float, Number(ge=0, le=10)] = 0.0
+    """Seconds over which the reference grows, at an episode's start, from standing (every joint at 0) to the whole
+    gait (a person's gait initiation); 0: the whole gait from the first step."""
 
     def __post_init__(self) -> None:
         validate(self)
