@@ -19,6 +19,7 @@ checkpoint is never half-written. Ctrl-C saves the model and stops;
 from __future__ import annotations
 
 import contextlib
+import gc
 import csv
 import json
 import os
@@ -429,7 +430,7 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         interrupted = False
         started = time.perf_counter()
         try:
-            with _ctrl_c_stops(callback):
+            with _ctrl_c_stops(callback), _collector_spares_what_exists():
                 model.learn(total_timesteps=total - done_before, callback=callback, progress_bar=progress_bar,
                             reset_num_timesteps=not resume)
         except KeyboardInterrupt:
@@ -446,6 +447,27 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
                            [{k: v for k, v in c.items() if k != "frames"} for c in callback.checkpoints])
     finally:
         vec.close()
+
+
+@contextlib.contextmanager
+def _collector_spares_what_exists():
+    """Keep the objects alive now (torch's, SB3's, the model's: millions) out of Python's cyclic garbage collector
+    while training (``gc.freeze``); the same results, sooner.
+
+    Every env reset leaves a Pymunk space's worth of reference cycles for the
+    collector, so its full collections keep coming, and each one walked every
+    object in the process: a sixth of the wall time of a training's first 40k
+    steps (``benchmarks/train_time.py``). Does nothing if objects are frozen already.
+    """
+    if gc.get_freeze_count():
+        yield
+        return
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 @contextlib.contextmanager
