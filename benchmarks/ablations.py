@@ -115,6 +115,9 @@ VARIANTS = {
     "quick, reference grown in over 1 s, 250k steps": dataclasses.replace(
         QUICK, name="quick-ramp1", env={**QUICK.env, "gait": {**QUICK.env["gait"], "start_ramp_s": 1.0}},
         total_timesteps=250_000, gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
+    "quick, 330k steps, curriculum 130k-260k": dataclasses.replace(
+        QUICK, name="quick-330k", total_timesteps=330_000,
+        gait_schedule=GaitSchedule(130_000, 260_000, WALK_GAIT_SCHEDULE.target)),
     "quick, 250k steps": dataclasses.replace(
         QUICK, name="quick-250k", total_timesteps=250_000,
         gait_schedule=GaitSchedule(100_000, 200_000, WALK_GAIT_SCHEDULE.target)),
