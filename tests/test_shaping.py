@@ -1,5 +1,6 @@
 """The gait clock and the imitation term (beyond the case report), by hand and in the env."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -95,3 +96,23 @@ def test_the_stair_ascent_pattern_steps_one_tread_up_and_blends_with_walking():
         assert reference_leg(p, half) == pytest.approx(mid)
     with pytest.raises(Exception, match="stair_pattern"):
         GaitConfig(clock_hz=0.9, stair_pattern=1.5)
+
+
+def test_a_start_ramp_grows_the_reference_from_standing():
+    """start_ramp_s: at an episode's start the servos track a reference that grows from standing, so with zero
+    residuals the joints first move a fraction of what they move without the ramp, then the same gait."""
+    from exo2d.presets import WALK
+
+    def joint_travel(ramp_s, steps):
+        config = WALK.env_config()
+        env = Exo2DEnv(config=dataclasses.replace(config, gait=dataclasses.replace(config.gait,
+                                                                                    start_ramp_s=ramp_s)))
+        env.reset(seed=0)
+        start = np.array(env.step(np.zeros(6, dtype=np.float32))[4]["joint_angles"])
+        for _ in range(steps):
+            info = env.step(np.zeros(6, dtype=np.float32))[4]
+        return float(np.abs(np.array(info["joint_angles"]) - start).max())
+
+    assert joint_travel(5.0, 5) < 0.2 * joint_travel(0.0, 5)
+    with pytest.raises(ValueError, match="start_ramp_s"):
+        GaitConfig(start_ramp_s=-1.0)

@@ -324,3 +324,28 @@ def test_training_envs_pass_on_only_what_training_reads():
     assert ended is not None, "no 1 s episode ended in 400 steps"
     assert {"distance", "fell", "r", "l"} <= set(ended["episode"])
     vec.close()
+
+
+def test_training_freezes_the_garbage_collector_only_while_it_runs(tmp_path, monkeypatch):
+    """gc.freeze keeps the libraries' objects out of the cyclic collector during learn; after it, nothing is left
+    frozen, and a caller's own freeze is left alone."""
+    import gc
+
+    from stable_baselines3 import PPO
+
+    seen = []
+    learn = PPO.learn
+
+    def spying_learn(self, *args, **kwargs):
+        seen.append(gc.get_freeze_count())
+        return learn(self, *args, **kwargs)
+
+    monkeypatch.setattr(PPO, "learn", spying_learn)
+    train(tiny(), tmp_path / "a", steps=512, progress_bar=False, gif_seconds=0.2, checkpoints=1)
+    assert seen[0] > 0 and gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        train(tiny(), tmp_path / "b", steps=512, progress_bar=False, gif_seconds=0.2, checkpoints=1)
+        assert gc.get_freeze_count() > 0  # still the caller's (its count falls only as frozen objects die)
+    finally:
+        gc.unfreeze()
