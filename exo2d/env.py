@@ -381,7 +381,6 @@ class Exo2DEnv(gym.Env):
         self._activity: Optional[str] = None
         self._label: Optional[str] = None
         self._reference: GaitConfig = config.gait
-        self._pose_cache: Tuple[Any, ...] = ()  # (time, reference, blend from, blend start, pose) of the last pose
         self._info_keys: Optional[Tuple[str, ...]] = None  # keep_info: step's info holds only these
         self._blend_from: Optional[GaitConfig] = None
         self._blend_start = 0.0
@@ -422,20 +421,8 @@ class Exo2DEnv(gym.Env):
         self._reference = new
 
     def _reference_pose(self, time: float) -> Tuple[float, ...]:
-        """The six reference joint angles at ``time`` (s): the current mode's, blended in from the last one's.
-
-        The last pose is kept: a step asks for the pose at its start, which the
-        step before asked for as its end (the same time to the bit, mostly).
-        """
-        key = (time, self._reference, self._blend_from, self._blend_start)
-        cache = self._pose_cache
-        if cache and cache[0] == time and cache[1] is key[1] and cache[2] is key[2] and cache[3] == key[3]:
-            return cache[4]
-        pose = self._blended_pose(time)
-        self._pose_cache = (*key, pose)
-        return pose
-
-    def _blended_pose(self, time: float) -> Tuple[float, ...]:
+        """The six reference joint angles at ``time`` (s): the current mode's, blended in from the last one's, and
+        grown from standing over the episode's first ``GaitConfig.start_ramp_s``."""
         pose = self._mode_pose(time)
         ramp = self.config.gait.start_ramp_s
         if ramp > 0 and time < ramp:  # the episode's start: the reference grows from standing
@@ -444,6 +431,7 @@ class Exo2DEnv(gym.Env):
         return pose
 
     def _mode_pose(self, time: float) -> Tuple[float, ...]:
+        """The current mode's reference at ``time``, blended in from the last mode's over ``mode_blend_s``."""
         pose = reference_pose(time * self.config.gait.clock_hz, self._reference)
         if self._blend_from is None:
             return pose
