@@ -2,7 +2,8 @@
 BipedalWalker-v3 as an fps baseline in the same run.
 
 Run: ``python benchmarks/learning.py [--presets walk,quick] [--seeds 0,1,2] [--out runs/bench]``
-(3 to 4 minutes per seed of either preset on 2 cores, about 20 in all). Prints, per run:
+(4 to 5 minutes per seed of either preset alone on 2 cores, about 30 in all; two benchmarks side by side
+halve each one's speed, and the host's own speed varies: read the baseline's fps beside each preset's times). Prints, per run:
 the steps and wall time at which a deterministic checkpoint rollout first walked the preset's
 walking distance, the final evaluation over 3 episodes of 20 s on env seeds 2000-2002 (never used
 while tuning): distance, speed, fall rate, step frequency, foot slip, clearance, the gait-lab
