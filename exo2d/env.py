@@ -929,6 +929,8 @@ class Exo2DEnv(gym.Env):
         whole info (contacts, joint angles, ankles, sole heights, reward terms)
         costs about a tenth of a step.
         """
+        if isinstance(keys, str):
+            raise Exo2DError(f"keep_info takes a list of info keys, got the string {keys!r}")
         if keys is not None:
             unknown = [key for key in keys if key not in LEAN_INFO]
             if unknown:
@@ -973,4 +975,5 @@ class Exo2DEnv(gym.Env):
         }
 
 
-__all__ = ["Exo2DEnv", "EnvConfig", "LEAN_INFO", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names", "observation_table"]
+__all__ = ["Exo2DEnv", "EnvConfig", "LEAN_INFO", "SWITCH_RULES", "TERM_NAMES", "JOINTS", "observation_names",
+           "observation_table"]

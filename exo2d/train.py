@@ -19,8 +19,8 @@ checkpoint is never half-written. Ctrl-C saves the model and stops;
 from __future__ import annotations
 
 import contextlib
-import gc
 import csv
+import gc
 import json
 import os
 import signal
@@ -71,7 +71,7 @@ def _write_json(path: Path, data: Dict[str, Any]) -> None:
 
 
 TRAINING_INFO = ("distance", "fell")
-"""The info keys training reads (VecMonitor's episode record); the others are dropped before SB3 copies them."""
+"""The info keys training reads (VecMonitor's episode record); the training envs build only these."""
 
 
 def _make_env(config: Dict[str, Any]) -> gym.Env:

@@ -163,6 +163,8 @@ def test_keep_info_keeps_only_the_keys_asked_for_and_changes_nothing_else():
     assert set(lean.step(np.zeros(6, dtype=np.float32))[4]) == set(info_f)
     with pytest.raises(Exo2DError, match="'joint_angles' is not one of the info keys it can keep"):
         lean.keep_info(["distance", "joint_angles"])
+    with pytest.raises(Exo2DError, match="a list of info keys, got the string 'distance'"):
+        lean.keep_info("distance")
 
 
 @pytest.mark.parametrize("rule", ["step", "timer", "touchdown"])
