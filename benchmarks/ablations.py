@@ -17,8 +17,14 @@ from exo2d import gait
 from exo2d.policies import load_policy
 import dataclasses
 
-from exo2d.presets import QUICK, WALK, WALK_GAIT_SCHEDULE, GaitSchedule, Preset
+from exo2d.presets import WALK, WALK_GAIT_SCHEDULE, GaitSchedule, Preset
 from exo2d.train import train
+
+QUICK = dataclasses.replace(WALK, name="quick-32-envs", ppo=dataclasses.replace(WALK.ppo, n_envs=32, n_steps=128,
+                                                                                 batch_size=2048),
+                            total_timesteps=500_000, checkpoints=4)
+"""quick as it was until it became walk stopped at 480k steps: 500k steps of 32 envs of 128 (the variants below
+that start from it were run on it)."""
 
 FORWARD = {"c_forward": 8.0, "forward_signed": True, "forward_per_second": True}
 NO_KNEE_PENALTY = {**FORWARD, "foot_ahead_of_knee_penalty": 0.0}

@@ -318,11 +318,11 @@ WALK = Preset(
 QUICK = dataclasses.replace(
     WALK,
     name="quick",
-    description="walk, sized for a lesson on a laptop (see the learning benchmark for the time): 500k steps, "
-                "32 envs of 128 steps per rollout (walk: 8 of 512; the same 4,096-step rollouts, one policy "
-                "forward pass for 32 observations: 1.4x the fps), minibatches of 2,048.",
-    ppo=dataclasses.replace(WALK.ppo, n_envs=32, n_steps=128, batch_size=2048),
-    total_timesteps=500_000,
+    description="walk, sized for a lesson on a laptop: the same training stopped at 480k steps (walk: 600k), four "
+                "fifths of its time. At 480k every seed of walk's learning benchmark already met every gait target "
+                "(the training reference). Until this release quick was 500k steps of 32 envs of 128 steps: it met "
+                "every target on 1 of 3 seeds and was no faster.",
+    total_timesteps=480_000,
     checkpoints=4,
 )
 

@@ -246,10 +246,10 @@ def run_cli(*args):
 
 
 def test_fewer_envs_than_the_preset_shrink_its_minibatch_to_the_rollout(tmp_path):
-    result = train("quick", tmp_path / "q", steps=512, n_envs=2, seed=0, progress_bar=False, gif_seconds=0.5,
+    result = train("quick", tmp_path / "q", steps=512, n_envs=1, seed=0, progress_bar=False, gif_seconds=0.5,
                    checkpoints=1)
     ppo = json.loads((result.folder / "preset.json").read_text())["ppo"]
-    assert (ppo["n_envs"], ppo["n_steps"], ppo["batch_size"]) == (2, 128, 256)
+    assert (ppo["n_envs"], ppo["n_steps"], ppo["batch_size"]) == (1, 512, 512)  # walk's minibatch is 1,024
     assert result.steps == 512
 
 
