@@ -729,3 +729,22 @@ def test_stepping_on_after_the_episode_ended_warns_once_per_episode():
         env.step(np.zeros(6))
         env.reset(seed=1)
         env.step(np.zeros(6))
+
+
+def test_quick_is_walk_stopped_sooner():
+    """quick trains exactly walk's run (env, PPO, curriculum), for fewer steps: its policy is walk's checkpoint at
+    its budget (checked to the bit in the learning benchmark), and the bundled walk stands in for it."""
+    import dataclasses
+
+    from exo2d.presets import QUICK, WALK
+
+    assert QUICK.total_timesteps < WALK.total_timesteps
+    assert QUICK.gait_schedule.end_steps < QUICK.total_timesteps  # the curriculum is over before it stops
+    same = ("env", "ppo", "gait_schedule", "changes", "init_from")
+    assert all(getattr(QUICK, name) == getattr(WALK, name) for name in same)
+    differ = {f.name for f in dataclasses.fields(QUICK) if getattr(QUICK, f.name) != getattr(WALK, f.name)}
+    assert differ == {"name", "description", "total_timesteps", "checkpoints"}
+    from exo2d.policies import bundled_dir
+    from exo2d.train import bundled_stand_in
+
+    assert bundled_stand_in(QUICK, seed=0) == bundled_stand_in(WALK, seed=0) == bundled_dir("walk")
