@@ -286,8 +286,8 @@ def bundled_stand_in(preset: Preset, seed: Optional[int] = None, body: Optional[
                      init_from: Optional[str] = None) -> Optional[Path]:
     """The bundled policy that is this training's result, if one is: the same env, seed and start, no other body.
 
-    ``quick`` trains ``walk``'s env (only its PPO batching differs), so the
-    bundled ``walk`` stands in for it too.
+    ``quick`` is ``walk``'s training stopped sooner, so the bundled ``walk``
+    stands in for it too.
     """
     from .policies import BUNDLED, bundled_dir
 
