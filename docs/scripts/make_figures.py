@@ -102,7 +102,7 @@ def har_walk_gif(path: Path) -> None:
     """The bundled har-walk policy through the shipped IMU schedule, as `exo2d har-walk --gif` draws it."""
     from exo2d.cli import main as exo2d
 
-    exo2d(["har-walk", "--gif", str(path), "--seconds", "30", "--frame-every", "3"])
+    exo2d(["har-walk", "--gif", str(path), "--frame-every", "3"])  # the whole schedule, as tutorial 5's command
 
 
 def pd_gif(path: Path, seconds: float = 8.0) -> None:
