@@ -344,7 +344,8 @@ def run_course(controller: Controller, config: CompareConfig = CompareConfig(), 
     """
     from .imu import schedule_recording
 
-    har_model = _har_model_or_bundled(har_model)
+    # Only a labelled controller is told the HAR label: for the others no window needs classifying.
+    har_model = _har_model_or_bundled(har_model) if controller.labelled else None
     ends = np.cumsum([seconds for _, seconds in config.course])
     falls_by_section = [0] * len(config.course)
     distances, fell = [], 0
