@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import warnings
@@ -144,6 +145,11 @@ class EnvConfig:
     """Sense the ground at these distances ahead of the pelvis (m; BipedalWalker's lidar, in one dimension): each
     adds the ground's height there minus under the pelvis to the observation. () (the default): blind, as an
     exoskeleton with IMUs and joint encoders is."""
+    memory_steps: Annotated[Tuple[int, ...], Numbers(each=Number(whole=True, ge=1, le=300), empty=True)] = ()
+    """A memory of proprioception (blind terrain, Siekmann et al. 2021 use an LSTM): for each number k, the body's
+    readings of k control steps ago are appended to the observation (``MEMORY_ENTRIES``: the joints' angles and
+    speeds, the foot contacts, the pelvis's tilt, turning rate and velocity: what an exoskeleton's encoders and
+    IMU measure). () (default): none."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -215,7 +221,30 @@ def observation_table(config: Optional[EnvConfig] = None) -> List[Tuple[str, flo
     if c.activity.one_hot:
         rows += [(f"activity_{name}", 0.0, 1.0) for name in ACTIVITIES]
     rows += [(f"ground_ahead_{d:+.2f}m", -reach, reach) for d in c.terrain_scan_m]
+    now = {name: (low, high) for name, low, high in rows}
+    rows += [(memory_name(name, k), *now[name]) for k in c.memory_steps for name in MEMORY_ENTRIES]
     return rows
+
+
+MEMORY_ENTRIES: Tuple[str, ...] = (
+    *(f"{name}_angle" for name in ACTION_NAMES), *(f"{name}_velocity" for name in ACTION_NAMES),
+    "l_foot_contact", "r_foot_contact", "pelvis_angle", "pelvis_angular_velocity", "pelvis_vx", "pelvis_vy")
+"""The observation entries ``EnvConfig.memory_steps`` remembers: proprioception only, no positions in the world."""
+
+
+def memory_name(name: str, steps_ago: int) -> str:
+    """The observation entry holding entry ``name``'s value of ``steps_ago`` control steps ago."""
+    return f"{name}_{steps_ago}_ago"
+
+
+def memory_source(name: str) -> Optional[Tuple[str, int]]:
+    """(entry, steps ago) of a memory entry's name (``memory_name``), None for any other entry."""
+    base, sep, rest = name.rpartition("_ago")
+    if sep and not rest:
+        entry, _, steps = base.rpartition("_")
+        if entry in MEMORY_ENTRIES and steps.isdigit():
+            return entry, int(steps)
+    return None
 
 
 def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
@@ -225,6 +254,9 @@ def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
 
 def mirrored_name(name: str) -> str:
     """The entry that holds ``name``'s value in the mirrored observation (left and right swapped)."""
+    remembered = memory_source(name)
+    if remembered is not None:
+        return memory_name(mirrored_name(remembered[0]), remembered[1])
     for side, other in (("l_", "r_"), ("r_", "l_")):
         if name.startswith(side):
             return other + name[len(side):]
@@ -372,6 +404,9 @@ class Exo2DEnv(gym.Env):
         names = self.observation_names
         self._mirror_order = [names.index(mirrored_name(name)) for name in names]
         self._mirror_negated = [names.index("clock_sin"), names.index("clock_cos")] if config.gait.enabled else []
+        # The memory: the remembered entries' places in the observation, and their last readings (newest first).
+        self._memory_index = [names.index(name) for name in MEMORY_ENTRIES] if config.memory_steps else []
+        self._memory: Optional[collections.deque] = None
         self._mirrored = False
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
@@ -471,6 +506,7 @@ class Exo2DEnv(gym.Env):
             raise Exo2DError("reset(options={'activity': ..., 'label': ...}) needs an env made with "
                              "activity=ActivityConfig(activity=...)")
         self._select_reference(at_reset=True)
+        self._memory = None  # the first observation fills it
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -GRAVITY)
         self.course: Course = terrain.course(self.np_random)
@@ -797,6 +833,8 @@ class Exo2DEnv(gym.Env):
         if c.terrain_scan_m:
             under = self.course.height_at(pelvis_x)
             values += [self.course.height_at(pelvis_x + d) - under for d in c.terrain_scan_m]
+        if c.memory_steps:
+            values += self._remember([values[i] for i in self._memory_index])
         self._mirrored = c.mirror_phase and (self._time * c.gait.clock_hz) % 1.0 >= 0.5
         if self._mirrored:  # left and right swapped; the clock half a stride on (sin and cos negated)
             values = [values[i] for i in self._mirror_order]
@@ -805,6 +843,15 @@ class Exo2DEnv(gym.Env):
         obs = np.array(values, dtype=np.float32)
         np.maximum(obs, self._obs_low, out=obs)  # clip to the bounds (np.clip is slower on small arrays)
         return np.minimum(obs, self._obs_high, out=obs)
+
+    def _remember(self, now: List[float]) -> List[float]:
+        """The remembered readings of ``memory_steps`` steps ago, for this step's readings ``now`` (which the memory
+        then keeps). Just after a reset the body has no past: every reading is the one at reset."""
+        if self._memory is None:
+            self._memory = collections.deque([now] * max(self.config.memory_steps), maxlen=max(self.config.memory_steps))
+        past = [value for k in self.config.memory_steps for value in self._memory[k - 1]]
+        self._memory.appendleft(now)
+        return past
 
     def _zero_terms(self) -> Dict[str, float]:
         """The reward's terms at 0, named by ``_get_rew`` itself (evaluated on the state at reset and discarded)."""

@@ -38,7 +38,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
 from .body import BodyConfig
-from .env import EnvConfig, Exo2DEnv, observation_names
+from .env import EnvConfig, Exo2DEnv, memory_source, observation_names
 from .errors import Exo2DError
 from .model_files import (ObservationNormalizer, RunningStatistics, load_statistics, restore_vec_normalize,
                           save_statistics, saved_steps)
@@ -235,7 +235,8 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
     may add entries, such as the activity one-hot); the first layer's weights
     of added entries start at zero, so the new model starts out acting exactly
     like the source. Added entries get mean 0.25 and variance 0.19 (a one-hot
-    over four activities) in the observation statistics.
+    over four activities) in the observation statistics; an added memory entry
+    (``EnvConfig.memory_steps``) gets those of the entry it remembers.
     """
     from .policies import load_policy
 
@@ -263,12 +264,17 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
                              f"{tuple(target[key].shape)} here (another net_arch?)")
     model.policy.load_state_dict(target)
     if trained.normalizer is not None:
-        rms = normalizer.obs_rms
+        rms, source_rms = normalizer.obs_rms, trained.normalizer.obs_rms
         rms.mean[:] = 0.25
         rms.var[:] = 0.19
-        rms.mean[index] = trained.normalizer.obs_rms.mean
-        rms.var[index] = trained.normalizer.obs_rms.var
-        rms.count = trained.normalizer.obs_rms.count
+        rms.mean[index] = source_rms.mean
+        rms.var[index] = source_rms.var
+        for i, name in enumerate(env_names):  # a remembered entry starts with the statistics of the entry itself
+            remembered = memory_source(name)
+            if remembered is not None and name not in source_names and remembered[0] in source_names:
+                rms.mean[i] = source_rms.mean[source_names.index(remembered[0])]
+                rms.var[i] = source_rms.var[source_names.index(remembered[0])]
+        rms.count = source_rms.count
 
 
 def _new_model(vec: Any, ppo_config: PPOConfig, seed: int) -> Any:

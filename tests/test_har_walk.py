@@ -12,10 +12,11 @@ import pytest
 
 from exo2d.activity import ACTIVITIES, ActivityConfig, activity_of_label
 from exo2d.baseline import PDConfig, PDWalker, pd_env_options
-from exo2d.env import EnvConfig, Exo2DEnv, observation_names
+from exo2d.env import EnvConfig, Exo2DEnv, mirrored_name, observation_names
 from exo2d.errors import Exo2DError
 from exo2d.har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm, support_base,
                               zero_moment_point)
+from exo2d.policies import load_policy
 from exo2d.presets import env_config_from_dict, env_config_to_dict, get_preset
 from exo2d.reward import RewardConfig
 from exo2d.terrain import Terrain
@@ -578,6 +579,37 @@ def test_the_terrain_scan_senses_the_stairs_ahead_and_is_off_by_default():
     assert obs[-1] > 0.04  # the first 5 cm stair is within 1.5 m of the start
     with pytest.raises(ValueError, match="terrain_scan_m"):
         EnvConfig(terrain_scan_m=(0.5, 9.0))
+
+
+def test_the_memory_holds_the_readings_of_k_steps_ago_mirrored_with_the_rest():
+    from exo2d.env import MEMORY_ENTRIES, memory_name
+
+    config = get_preset("walk").env_config(memory_steps=(1, 3))
+    env = Exo2DEnv(config=config)
+    names = env.observation_names
+    assert names[-2 * len(MEMORY_ENTRIES):] == tuple(memory_name(n, k) for k in (1, 3) for n in MEMORY_ENTRIES)
+    plain = Exo2DEnv(config=get_preset("walk").env_config())
+    first, _ = env.reset(seed=3)
+    assert first[:len(plain.observation_names)] == pytest.approx(plain.reset(seed=3)[0])  # the rest is unchanged
+    now = [names.index(n) for n in MEMORY_ENTRIES]
+    for k in (1, 3):  # just after a reset, the past is the reset's reading
+        assert first[[names.index(memory_name(n, k)) for n in MEMORY_ENTRIES]] == pytest.approx(first[now])
+    walker = load_policy("walk")  # it walks on the observation without the memory
+    seen, mirrored = [first], []
+    for _ in range(40):  # past the first half stride (0.56 s), where the observation is mirrored
+        obs, _, terminated, _, _ = env.step(walker(seen[-1][:len(plain.observation_names)]))
+        assert not terminated
+        seen.append(obs)
+        mirrored.append(env._mirrored)
+    assert any(mirrored) and not all(mirrored)
+    flip = [names.index(mirrored_name(n)) for n in names]  # the unmirrored observation from a mirrored one
+    plain_seen = [o[flip] if m else o for o, m in zip(seen, [False] + mirrored)]
+    for t in range(4, len(seen)):
+        for k in (1, 3):
+            remembered = [names.index(memory_name(n, k)) for n in MEMORY_ENTRIES]
+            assert plain_seen[t][remembered] == pytest.approx(plain_seen[t - k][now], abs=1e-6), (t, k)
+    with pytest.raises(ValueError, match="memory_steps"):
+        EnvConfig(memory_steps=(0,))
 
 
 def test_an_activity_schedule_sets_the_label_before_the_steps_observation():

@@ -221,6 +221,31 @@ def test_a_warm_start_acts_like_its_source_whatever_the_added_entries_say():
     vec.close()
 
 
+def test_a_warm_start_with_a_memory_acts_like_its_source_and_gives_the_memory_its_entries_statistics():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exo2d.env import observation_names
+    from exo2d.train import make_vec_env, warm_start
+
+    config = get_preset("walk").env_config(memory_steps=(2,))
+    vec = VecNormalize(make_vec_env(config, TINY, seed=0))
+    model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0)
+    names = list(observation_names(config))
+    warm_start(model, vec, "walk", names)
+    source = load_policy("walk")
+    source_names = list(source.info["observation_names"])
+    rms = source.normalizer.obs_rms
+    assert vec.obs_rms.var[names.index("r_knee_velocity_2_ago")] == rms.var[source_names.index("r_knee_velocity")]
+    assert vec.obs_rms.mean[names.index("pelvis_vx_2_ago")] == rms.mean[source_names.index("pelvis_vx")]
+    obs, _ = source.make_env().reset(seed=0)
+    for past in (np.zeros(len(names) - len(obs)), np.linspace(-1, 1, len(names) - len(obs))):
+        full = np.concatenate([obs, past]).astype(np.float32)
+        action, _ = model.predict(vec.normalize_obs(full), deterministic=True)
+        assert np.allclose(action, source(obs), atol=1e-5)
+    vec.close()
+
+
 def test_a_warm_start_from_a_policy_that_saw_more_is_refused(tmp_path):
     # the walk policy's observation has a gait clock, which the case-report env does not
     with pytest.raises(Exo2DError, match="cannot start from this policy.*clock_sin"):
