@@ -24,7 +24,7 @@ from .har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, sta
                          support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
 from .shaping import GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
-from .terrain import Course, Terrain
+from .terrain import STAIRS_TO_STAY, Course, Terrain
 
 ACTION_MODES = ("torque", "position", "residual")
 """What an action means: joint torques, joint-angle targets, or target offsets from the gait clock's reference pose."""
@@ -177,7 +177,8 @@ class EnvConfig:
     def for_evaluation(self) -> "EnvConfig":
         """This env without its training-only devices, for measuring a policy: full-height stairs (no height
         curriculum), no speed line and no flight limit, so only a fall ends an episode early."""
-        return dataclasses.replace(self, terrain=dataclasses.replace(self.terrain, step_rise_range_m=None),
+        return dataclasses.replace(self, terrain=dataclasses.replace(self.terrain, step_rise_range_m=None,
+                                                                     step_rise_increment_m=None),
                                    min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None)
 
     @property
@@ -407,6 +408,10 @@ class Exo2DEnv(gym.Env):
         # The memory: the remembered entries' places in the observation, and their last readings (newest first).
         self._memory_index = [names.index(name) for name in MEMORY_ENTRIES] if config.memory_steps else []
         self._memory: Optional[collections.deque] = None
+        # The adaptive stair curriculum (Terrain.step_rise_increment_m): this env's stair height, and how its last
+        # episode ended (whether at its time limit, and the height it gained or lost on stairs).
+        self._stair_rise: Optional[float] = None
+        self._last_episode: Optional[Tuple[bool, float]] = None
         self._mirrored = False
         self._renderer = None
         self.space: Optional[pymunk.Space] = None
@@ -477,6 +482,36 @@ class Exo2DEnv(gym.Env):
         weight = max(weight, 0.0)
         return tuple(o + weight * (n - o) for o, n in zip(old, pose))
 
+    def _next_stair_rise(self, terrain: Terrain) -> Optional[float]:
+        """The stair height of the coming episode under an adaptive curriculum (``Terrain.step_rise_increment_m``):
+        the range's low end at first, then one increment up after an episode on stairs that lasted to its time
+        limit, one down after one that ended early with less than ``STAIRS_TO_STAY`` stairs gained. None: no
+        adaptive curriculum."""
+        if terrain.step_rise_increment_m is None:
+            return None
+        low, high = terrain.step_rise_range_m
+        if self._stair_rise is None:
+            self._stair_rise = low
+        elif self._last_episode is not None:
+            lasted, climbed = self._last_episode
+            if lasted:
+                self._stair_rise = min(self._stair_rise + terrain.step_rise_increment_m, high)
+            elif climbed < STAIRS_TO_STAY * self._stair_rise:
+                self._stair_rise = max(self._stair_rise - terrain.step_rise_increment_m, low)
+        self._last_episode = None
+        return self._stair_rise
+
+    def _record_episode_end(self, lasted: bool) -> None:
+        """For the adaptive stair curriculum: how the episode just ended, if it ended on stairs."""
+        if self.config.terrain.step_rise_increment_m is not None and self.course.kind.startswith("stairs"):
+            climbed = abs(self.course.height_at(self._state.pelvis_position[0]) - self.course.height_at(self._x0))
+            self._last_episode = (lasted, climbed)
+
+    @property
+    def stair_rise_m(self) -> float:
+        """The height of this episode's stairs (m): the terrain's, or a curriculum's."""
+        return self.course.terrain.step_rise_m if self.biped is not None else self.config.terrain.step_rise_m
+
     # -- Gymnasium API -----------------------------------------------------------------------
 
     def reset(self, *, seed: Optional[int] = None,
@@ -509,7 +544,7 @@ class Exo2DEnv(gym.Env):
         self._memory = None  # the first observation fills it
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -GRAVITY)
-        self.course: Course = terrain.course(self.np_random)
+        self.course: Course = terrain.course(self.np_random, self._next_stair_rise(terrain))
         self.course.add_to(self.space)
         self.biped = biped_class()(self.space, c.body, angles, self.course.height_at)
         self._stepper = SpaceStepper(self.space)
@@ -561,6 +596,7 @@ class Exo2DEnv(gym.Env):
         if self._blew_up(state):
             self._last_terms = dict.fromkeys(self._last_terms, 0.0)
             self._ended = True
+            self._record_episode_end(lasted=False)
             return self._last_obs.copy(), 0.0, True, truncated, self._info(moving, fell=False, blowup=True)
         self._read_out(state)
         # 4. measures, then the reward (the HAR paper's terms use the measures)
@@ -579,6 +615,8 @@ class Exo2DEnv(gym.Env):
         if self.render_mode == "human" and not (flight or too_slow):
             self.render()
         self._ended = fell or flight or too_slow or truncated
+        if self._ended:
+            self._record_episode_end(lasted=not (fell or flight or too_slow))
         return self._last_obs.copy(), reward, fell or flight or too_slow, truncated, info
 
     def _get_rew(self, scored: int, hip_prev_x: float) -> Dict[str, float]:

@@ -32,6 +32,10 @@ TERRAIN_KINDS = ("flat", "stairs_up", "stairs_down", "slope")
 """The ground kinds: level, stairs up, stairs down, an uphill slope."""
 
 
+STAIRS_TO_STAY = 4
+"""The adaptive stair curriculum (``Terrain.step_rise_increment_m``) lowers the stairs after an episode that ended
+early having gained less than this many stairs of height."""
+
 RISE_RANGE = Interval(closed=True, within=(0.0, 1.0), optional=True)
 """A curriculum of stair heights: None, or (low, high) m with 0 <= low <= high <= 1."""
 
@@ -63,14 +67,25 @@ class Terrain:
     step_rise_range_m: Annotated[Optional[Tuple[float, float]], RISE_RANGE] = None
     """Training curriculum: draw each episode's stair height uniformly from (low, high) m; None: always
     ``step_rise_m``."""
+    step_rise_increment_m: Annotated[Optional[float], Number(gt=0, le=0.2, optional=True, unit="m")] = None
+    """With ``step_rise_range_m``: instead of drawing the height, each env starts at the range's low end and moves
+    its next stairs up by this much after an episode that ended only at its time limit, and down after one that
+    ended early without gaining ``STAIRS_TO_STAY`` stairs of height (Rudin et al. 2021's game-inspired
+    curriculum); None: drawn uniformly."""
 
     def __post_init__(self) -> None:
         validate(self)
         if not self.x_min < self.x_max:
             raise Exo2DError(f"Terrain needs x_min < x_max, got {self.x_min!r} and {self.x_max!r}")
+        if self.step_rise_increment_m is not None and self.step_rise_range_m is None:
+            raise Exo2DError("Terrain.step_rise_increment_m moves the stair height within step_rise_range_m: "
+                             "set that range too")
 
-    def course(self, rng: Optional[np.random.Generator] = None) -> "Course":
-        """A new ``Course`` of this terrain (one per episode); ``rng`` draws the stair height of a curriculum."""
+    def course(self, rng: Optional[np.random.Generator] = None, rise_m: Optional[float] = None) -> "Course":
+        """A new ``Course`` of this terrain (one per episode); ``rng`` draws the stair height of a curriculum, or
+        ``rise_m`` (an adaptive curriculum's height) sets it."""
+        if rise_m is not None:
+            return Course(replace(self, step_rise_m=float(rise_m), step_rise_range_m=None, step_rise_increment_m=None))
         if self.step_rise_range_m is not None and rng is not None:
             low, high = self.step_rise_range_m
             return Course(replace(self, step_rise_m=float(rng.uniform(low, high)), step_rise_range_m=None))

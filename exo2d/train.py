@@ -195,10 +195,15 @@ class TrainingCallback(BaseCallback):
             "mean_episode_s": f"{mean('l') / self.preset_info['control_hz']:.3f}",
             "fps": f"{fps:.0f}",
         }
+        fields = PROGRESS_FIELDS
+        if self.preset_info["env"].get("terrain", {}).get("step_rise_increment_m") is not None:
+            # the adaptive stair curriculum: the envs' mean stair height now
+            row["stair_rise_m"] = f"{np.mean(self.training_env.get_attr('stair_rise_m')):.4f}"
+            fields = PROGRESS_FIELDS + ("stair_rise_m",)
         path = self.folder / "progress.csv"
         new = not path.exists()
         with open(path, "a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS)
+            writer = csv.DictWriter(handle, fieldnames=fields)
             if new:
                 writer.writeheader()
             writer.writerow(row)

@@ -1,6 +1,7 @@
 """HAR-aware walking: terrains, the activity one-hot, the HAR reward's measures, IMU in the loop, the PD baseline,
 compare."""
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -610,6 +611,39 @@ def test_the_memory_holds_the_readings_of_k_steps_ago_mirrored_with_the_rest():
             assert plain_seen[t][remembered] == pytest.approx(plain_seen[t - k][now], abs=1e-6), (t, k)
     with pytest.raises(ValueError, match="memory_steps"):
         EnvConfig(memory_steps=(0,))
+
+
+def test_the_adaptive_stair_curriculum_raises_the_stairs_after_a_full_episode_and_lowers_them_after_a_fall():
+    from exo2d.terrain import STAIRS_TO_STAY
+
+    config = get_preset("har-walk").env_config(max_episode_seconds=2.0)
+    config = dataclasses.replace(config, activity=dataclasses.replace(config.activity, choices=("stairs_up",)),
+                                 terrain=dataclasses.replace(config.terrain, step_rise_range_m=(0.02, 0.05),
+                                                             step_rise_increment_m=0.01))
+    env = Exo2DEnv(config=config)
+    walker = load_policy("har-walk")
+    rises, outcomes = [], []
+    obs, _ = env.reset(seed=0)
+    for _ in range(12):
+        rises.append(env.stair_rise_m)
+        # this episode's stairs have the curriculum's height, up to x = 10 m
+        treads = (10.0 - config.terrain.feature_start_m) / config.terrain.step_run_m
+        assert env.course.height_at(10.0) == pytest.approx(rises[-1] * treads, abs=rises[-1])
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(walker(obs))
+            done = terminated or truncated
+        outcomes.append((truncated and not terminated, env._last_episode[1]))
+        obs, _ = env.reset()
+    assert rises[0] == 0.02  # the range's low end
+    for rise, (lasted, climbed), following in zip(rises, outcomes, rises[1:]):
+        expected = (min(rise + 0.01, 0.05) if lasted else
+                    max(rise - 0.01, 0.02) if climbed < STAIRS_TO_STAY * rise else rise)
+        assert following == pytest.approx(expected)
+    assert any(lasted for lasted, _ in outcomes) and max(rises) > 0.02
+    assert env.config.for_evaluation().terrain.step_rise_increment_m is None  # evaluation: the stated stairs
+    with pytest.raises(Exo2DError, match="step_rise_range_m"):
+        Terrain(kind="stairs_up", step_rise_increment_m=0.01)
 
 
 def test_an_activity_schedule_sets_the_label_before_the_steps_observation():
