@@ -348,7 +348,9 @@ class Exo2DEnv(gym.Env):
     stride the observation is mirrored, left and right swapped and the clock
     half a stride on, and the action's halves are swapped);
     ``servo_feedforward``; ``terrain_scan_m`` (the ground's height at distances
-    ahead of the pelvis, appended to the observation: not blind any more). The
+    ahead of the pelvis, appended to the observation: not blind any more);
+    ``memory_steps`` (the body's readings of k control steps ago, appended to
+    the observation: a memory, still blind). The
     ``walk`` training preset uses several of them.
     With activities (``activity=ActivityConfig(...)``), ``ActivityConfig.gaits``
     gives the reference gait each activity *label* selects, as an exoskeleton's
@@ -886,7 +888,8 @@ class Exo2DEnv(gym.Env):
         """The remembered readings of ``memory_steps`` steps ago, for this step's readings ``now`` (which the memory
         then keeps). Just after a reset the body has no past: every reading is the one at reset."""
         if self._memory is None:
-            self._memory = collections.deque([now] * max(self.config.memory_steps), maxlen=max(self.config.memory_steps))
+            depth = max(self.config.memory_steps)
+            self._memory = collections.deque([now] * depth, maxlen=depth)
         past = [value for k in self.config.memory_steps for value in self._memory[k - 1]]
         self._memory.appendleft(now)
         return past
