@@ -6,7 +6,11 @@ Each MODEL walks ``--episodes`` episodes of up to 10 s (env seeds 1000 on) of th
 the env ``exo2d compare`` uses, told the true activity (as ``benchmarks/stairs.py``). Per episode
 it prints, over the single-support steps, how often the stance ankle was at its dorsiflexion limit
 and each motor at its torque limit (the torque read from the motor's impulse in the control
-step's last physics substep); for an episode that fell, the last ``--last`` seconds: the stance
+step's last physics substep), and over the whole episode how often the policy's action is at the
+end of its range (a residual policy there asks for the whole ``residual_range_rad``); at the end,
+the policy's mean offset from the reference over all the episodes, per joint and leg role, as the
+``GaitConfig`` ``*_half_*`` offsets that would move the reference there (with ``mirror_phase``, the
+policy's first three actions are always for the leg in the first half of its stride); for an episode that fell, the last ``--last`` seconds: the stance
 foot's pitch (toes up positive), the centre of mass of the whole body ahead of the stance ankle
 (the sole reaches from ``-heel_length`` to ``toe_length``), the pelvis's speed and tilt. The
 stairs findings in docs/reference/training.md were measured with it.
@@ -25,6 +29,8 @@ from exo2d.policies import load_policy
 
 AT_LIMIT = 0.95
 """A motor counts as at its limit from this fraction of its maximum torque."""
+AT_CLIP = 0.98
+"""An action counts as at the end of its range (-1 to 1) from this magnitude."""
 
 
 def main() -> None:
@@ -45,11 +51,15 @@ def main() -> None:
     print(f"{args.model}: {args.rise:g} m stairs up; ankle dorsiflexion limit {dorsiflexion_limit:g} deg, "
           f"motors {limits[:3].tolist()} N m (hip, knee, ankle), sole {-body.heel_length:+.2f} to "
           f"{body.toe_length:+.2f} m of the ankle")
+    emitted = []
     for k in range(args.episodes):
         obs, _ = env.reset(seed=config.seed + k)
-        rows = []
+        rows, actions = [], []
         while True:
-            obs, _, terminated, truncated, info = env.step(controller.policy(obs))
+            action = np.asarray(controller.policy(obs))
+            actions.append(np.abs(action) >= AT_CLIP)
+            emitted.append(np.clip(action, -1.0, 1.0))
+            obs, _, terminated, truncated, info = env.step(action)
             b = env.biped
             com_x = float(b.masses @ b.centres_of_mass(b.state())[:, 0] / b.masses.sum())
             contacts = np.asarray(info["foot_contacts"]) > 0
@@ -69,15 +79,24 @@ def main() -> None:
         at_limit = np.mean([r["ankle_deg"] >= dorsiflexion_limit - 1.0 for r in single])
         saturated = np.mean([r["torque"] >= AT_LIMIT for r in single], axis=0)
         swing_hip = np.mean([r["swing_hip"] >= AT_LIMIT for r in single])
+        clipped = np.mean(actions, axis=0).reshape(2, 3).mean(axis=0)  # per joint, both legs
         print(f"episode {k} (seed {config.seed + k}): {info['time']:.1f} s, {info['distance']:.2f} m, "
               f"{'fell' if info['fell'] else 'stayed up'}; in single support the stance ankle at its dorsiflexion "
               f"limit {at_limit:.0%} of the time, at the torque limit: stance hip {saturated[0]:.0%}, knee "
-              f"{saturated[1]:.0%}, ankle {saturated[2]:.0%}, swing hip {swing_hip:.0%}")
+              f"{saturated[1]:.0%}, ankle {saturated[2]:.0%}, swing hip {swing_hip:.0%}; the action at the end of its "
+              f"range: hips {clipped[0]:.0%}, knees {clipped[1]:.0%}, ankles {clipped[2]:.0%}")
         if info["fell"]:
             for r in rows[-int(round(args.last * env.config.control_hz)):: 3]:
                 print(f"    t {r['time']:5.2f} s  stance {'LR'[r['stance']]}  ankle {r['ankle_deg']:+5.1f} deg  "
                       f"foot pitch {r['foot_pitch_deg']:+5.1f} deg  centre of mass {r['com_ahead_m']:+.2f} m ahead  "
                       f"pelvis {r['vx']:+.2f} m/s, tilt {r['tilt_deg']:+5.1f} deg")
+
+    if env.config.action_mode == "residual" and env.config.mirror_phase:
+        offsets = np.degrees(np.mean(emitted, axis=0) * env.config.residual_range_rad)
+        offsets[[1, 4]] *= -1  # a knee's joint angle is negative in flexion; the offsets count flexion positive
+        names = [f"{half}_half_{joint}_deg" for half in ("first", "second") for joint in ("hip", "knee", "ankle")]
+        print("the policy's mean offset from the reference, as the reference's half-stride offsets (degrees): "
+              + ", ".join(f"{n} {v:+.1f}" for n, v in zip(names, offsets)))
 
 
 if __name__ == "__main__":

@@ -121,6 +121,10 @@ class EnvConfig:
     """Phase-based mirroring (needs the gait clock): in the second half of each stride the observation is the
     mirrored one (left and right swapped, the clock half a stride on) and the action's halves are swapped, so
     one policy acts for "the leg that started the stride" and both legs get the same control."""
+    clock_rate_action: Annotated[float, Number(ge=0, le=1 - CLOCK_MIN_RATE)] = 0.0
+    """A seventh action sets the gait clock's rate (needs the gait clock): over each control step the clock runs
+    at 1 + this * action of ``clock_hz`` (action -1 to 1), so the policy can hold a stride back or hurry it; 0:
+    off, six actions (the case report's)."""
 
     # -- activities (the HAR paper) ----------------------------------------------------------------
     activity: Annotated[ActivityConfig, Nested] = field(default_factory=ActivityConfig)
@@ -165,6 +169,8 @@ class EnvConfig:
         needs_clock = [option for option, used in (("action_mode 'residual'", self.action_mode == "residual"),
                                                    ("mirror_phase", self.mirror_phase),
                                                    ("switch_rule 'clock'", self.switch_rule == "clock")) if used]
+        if self.clock_rate_action > 0:
+            needs_clock.append("clock_rate_action")
         if needs_clock and not self.gait.enabled:
             raise Exo2DError(f"EnvConfig.{needs_clock[0]} needs gait=GaitConfig(clock_hz=...) > 0 (a gait clock)")
         if self.min_speed_final_mps is not None:
@@ -248,6 +254,11 @@ def memory_source(name: str) -> Optional[Tuple[str, int]]:
     return None
 
 
+def action_size(config: Optional[EnvConfig] = None) -> int:
+    """How many actions the env takes: the six joints, and the clock's rate with ``clock_rate_action``."""
+    return 7 if config is not None and config.clock_rate_action > 0 else 6
+
+
 def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
     """Names of the observation's entries, in order (see ``Exo2DEnv``); a gait clock adds two."""
     return tuple(name for name, _, _ in observation_table(config))
@@ -280,7 +291,8 @@ class Exo2DEnv(gym.Env):
     ``Box(-1, 1, (6,))`` in the case report's order (eq. 2)
     ``[l_hip, l_knee, l_foot, r_hip, r_knee, r_foot]``, scaled by the body's torque
     limits (80, 80, 30 N m). Values outside [-1, 1] are clipped; a NaN, an
-    infinite value or a wrong shape raises ``ValueError``.
+    infinite value or a wrong shape raises ``ValueError``. With
+    ``clock_rate_action`` a seventh entry sets the gait clock's rate.
 
     With ``alternate_legs=True`` (default) only the *moving* leg's torques are
     applied (case report 2.2) and the other, stance leg is held at the angles it
@@ -385,7 +397,8 @@ class Exo2DEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
         table = observation_table(config)
         self.observation_names = tuple(name for name, _, _ in table)
-        self.action_space = spaces.Box(-1.0, 1.0, (6,), dtype=np.float32)
+        self._action_names = ACTION_NAMES + (("clock_rate",) if config.clock_rate_action > 0 else ())
+        self.action_space = spaces.Box(-1.0, 1.0, (action_size(config),), dtype=np.float32)
         self._obs_low = np.array([low for _, low, _ in table], dtype=np.float32)
         self._obs_high = np.array([high for _, _, high in table], dtype=np.float32)
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float32)
@@ -589,6 +602,7 @@ class Exo2DEnv(gym.Env):
                           "from the end state; call reset() for a new episode", stacklevel=2)
             self._warned_ended = True
         action = self._check_action(action)
+        clock_action = action.pop() if len(action) > 6 else 0.0  # the clock's rate (clock_rate_action)
         moving = self._moving
         scored = moving if self.config.reward_leg == "moving" else 1 - moving
         hip_prev_x = self._points[scored][0][0]
@@ -614,7 +628,7 @@ class Exo2DEnv(gym.Env):
         # 5. the episode's end, from the body's state
         fell, flight, too_slow = self._episode_end()
         # 6. the gait clock, the moving leg, the activity and the label for the next step
-        self._advance_clock()
+        self._advance_clock(clock_action)
         self._update_moving_leg()
         self._next_activity()
         # 7. what the policy sees, and the info
@@ -787,26 +801,29 @@ class Exo2DEnv(gym.Env):
         return LEGS[self._moving]
 
     def _check_action(self, action: Any) -> List[float]:
-        """The action as 6 floats clipped to [-1, 1]; ValueError naming the problem if it is not 6 finite numbers."""
-        if type(action) is np.ndarray and action.shape == (6,) and action.dtype.kind == "f":
+        """The action as 6 (7 with ``clock_rate_action``) floats clipped to [-1, 1]; ValueError naming the problem if
+        it is not that many finite numbers."""
+        names = self._action_names
+        n = len(names)
+        if type(action) is np.ndarray and action.shape == (n,) and action.dtype.kind == "f":
             values = action.tolist()
             if math.isfinite(sum(values)):  # a finite sum has no NaN or inf in it
                 return [-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values]
         if isinstance(action, np.ma.MaskedArray) and np.ma.is_masked(action):
-            masked = [ACTION_NAMES[i] for i in np.flatnonzero(np.ma.getmaskarray(action))]
-            raise Exo2DError(f"action must be 6 numbers, got a masked array (masked: {', '.join(masked)})")
+            masked = [names[i] for i in np.flatnonzero(np.ma.getmaskarray(action)) if i < n]
+            raise Exo2DError(f"action must be {n} numbers, got a masked array (masked: {', '.join(masked)})")
         try:
             raw = np.asarray(action)
         except (TypeError, ValueError) as exc:
-            raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, got {action!r}") from exc
+            raise Exo2DError(f"action must be {n} numbers {list(names)}, got {action!r}") from exc
         if raw.dtype.kind not in "biuf":  # text, complex numbers, None or other objects
-            raise Exo2DError(f"action must be 6 numbers {list(ACTION_NAMES)}, real ones; got {raw.dtype} values: "
+            raise Exo2DError(f"action must be {n} numbers {list(names)}, real ones; got {raw.dtype} values: "
                              f"{action!r}")
         a = raw.astype(np.float64)
-        if a.shape != (6,):
-            raise Exo2DError(f"action must have shape (6,) for {list(ACTION_NAMES)}, got shape {a.shape}")
+        if a.shape != (n,):
+            raise Exo2DError(f"action must have shape ({n},) for {list(names)}, got shape {a.shape}")
         if not np.all(np.isfinite(a)):
-            bad = [f"{ACTION_NAMES[i]}={a[i]}" for i in np.flatnonzero(~np.isfinite(a))]
+            bad = [f"{names[i]}={a[i]}" for i in np.flatnonzero(~np.isfinite(a))]
             raise Exo2DError(f"action must be finite, got {', '.join(bad)}")
         return np.clip(a, -1.0, 1.0).tolist()
 
@@ -830,9 +847,12 @@ class Exo2DEnv(gym.Env):
         """The gait clock now, in strides: ``time * clock_hz``, less what it has waited."""
         return self._time * self.config.gait.clock_hz - self._clock_lag
 
-    def _advance_clock(self) -> None:
+    def _advance_clock(self, clock_action: float) -> None:
         """With the reference's ``clock_wait_mps`` set, the clock ran slower over the step just taken when the pelvis
-        was slower than that: at the pelvis's share of it, and at least ``CLOCK_MIN_RATE``."""
+        was slower than that: at the pelvis's share of it, and at least ``CLOCK_MIN_RATE``. With
+        ``clock_rate_action``, it ran at the rate the action's seventh entry asked for."""
+        if clock_action:
+            self._clock_lag -= self.config.clock_rate_action * clock_action * self._control_dt * self.config.gait.clock_hz
         wait = self._reference.clock_wait_mps
         if wait > 0:
             rate = min(1.0, max(CLOCK_MIN_RATE, self._state.pelvis_velocity[0] / wait))

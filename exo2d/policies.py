@@ -17,7 +17,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from .env import EnvConfig, Exo2DEnv, observation_names
+from .env import EnvConfig, Exo2DEnv, action_size, observation_names
 from .errors import Exo2DError
 from .presets import env_config_from_dict
 
@@ -126,7 +126,11 @@ def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None,
     config = env_config if env_config is not None else trained_config
     env_names = observation_names(config)
     check_layout(trained_names, env_names, str(folder))
-    weights = load_policy_weights(model_path, len(env_names), 6, net_arch, log_std_init)
+    if action_size(config) != action_size(trained_config):
+        raise Exo2DError(f"{folder}: this policy takes {action_size(trained_config)} actions and the env "
+                         f"{action_size(config)} (EnvConfig.clock_rate_action: {trained_config.clock_rate_action} there, "
+                         f"{config.clock_rate_action} here)")
+    weights = load_policy_weights(model_path, len(env_names), action_size(config), net_arch, log_std_init)
     normalize_path = folder / NORMALIZE_FILE
     if normalize_path.is_file():
         normalizer = load_statistics(normalize_path)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Sequence, Tuple
 
 import numpy as np
 
-from .checks import NonNegative, Number, validate
+from .checks import Finite, NonNegative, Number, validate
 from .errors import Exo2DError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -59,6 +59,20 @@ class GaitConfig:
     """The clock waits for the body: while the pelvis moves forward slower than this (m/s), the clock runs at
     that share of ``clock_hz`` (at least ``CLOCK_MIN_RATE``), so a stalled walker's swing leg is not carried on
     past it; 0: the clock always runs at ``clock_hz``."""
+    first_half_hip_deg: Finite = 0.0
+    """Added to the reference hip over the first half of each leg's stride, from its landing, while it carries the
+    body (degrees, flexion positive). With the six ``*_half_*`` offsets a mode moves the centre of the residual's
+    range to where a policy kept pushing it (``benchmarks/stairs_falls.py`` prints how often it is at the end)."""
+    first_half_knee_deg: Finite = 0.0
+    """Added to the reference knee over the first half of each leg's stride (degrees, flexion positive)."""
+    first_half_ankle_deg: Finite = 0.0
+    """Added to the reference ankle over the first half of each leg's stride (degrees, dorsiflexion positive)."""
+    second_half_hip_deg: Finite = 0.0
+    """Added to the reference hip over the second half of each leg's stride: push-off and swing (degrees)."""
+    second_half_knee_deg: Finite = 0.0
+    """Added to the reference knee over the second half of each leg's stride (degrees, flexion positive)."""
+    second_half_ankle_deg: Finite = 0.0
+    """Added to the reference ankle over the second half of each leg's stride (degrees, dorsiflexion positive)."""
     stair_pattern: Annotated[float, Number(ge=0, le=1)] = 0.0
     """How much of the stair-ascent pattern (``STAIR_ASCENT``) the reference is, 0 to 1, in place of the walking
     one: a step of one tread, the hip and knee flexed about 60 degrees at landing, the knee 95 in swing."""
@@ -161,6 +175,13 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
         stair = stair_ascent_leg(p)
         hip, knee, ankle = ((1 - w) * a + w * b for a, b in zip(walking, stair))
         hip, knee = hip + bumps[0], knee + bumps[1]
+    # The half-stride offsets: the halves are the mirrored policy's two leg roles (EnvConfig.mirror_phase)
+    if p < 0.5:
+        offsets = (gait.first_half_hip_deg, gait.first_half_knee_deg, gait.first_half_ankle_deg)
+    else:
+        offsets = (gait.second_half_hip_deg, gait.second_half_knee_deg, gait.second_half_ankle_deg)
+    if any(offsets):
+        hip, knee, ankle = hip + math.radians(offsets[0]), knee - math.radians(offsets[1]), ankle + math.radians(offsets[2])
     return hip, knee, ankle
 
 

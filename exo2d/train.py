@@ -22,6 +22,7 @@ import contextlib
 import csv
 import gc
 import json
+import math
 import os
 import signal
 import threading
@@ -233,7 +234,12 @@ def _frozen(normalizer: VecNormalize) -> ObservationNormalizer:
                                  normalizer.epsilon, normalizer.norm_obs)
 
 
-def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env_names: List[str]) -> None:
+ACTION_KEYS = ("action_net.weight", "action_net.bias", "log_std")
+"""The policy's parameters with one row per action."""
+
+
+def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env_names: List[str],
+               env_config: Optional[EnvConfig] = None) -> None:
     """Copy a trained policy's weights and observation statistics into a new ``model`` (fine-tuning).
 
     The source's observation entries must all be in ``env_names`` (the new env
@@ -241,7 +247,14 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
     of added entries start at zero, so the new model starts out acting exactly
     like the source. Added entries get mean 0.25 and variance 0.19 (a one-hot
     over four activities) in the observation statistics; an added memory entry
-    (``EnvConfig.memory_steps``) gets those of the entry it remembers.
+    (``EnvConfig.memory_steps``) gets those of the entry it remembers. An added
+    clock-rate action (``EnvConfig.clock_rate_action``) starts at 0, the clock
+    at its own rate, with the source's mean exploration noise. With
+    ``env_config`` (the new env's) and residual actions in both envs, a wider
+    or narrower ``residual_range_rad`` rescales the action layer and the
+    exploration noise, so that every joint offset the source asked for (in
+    radians) is asked for again; only offsets beyond the old range, which the
+    source's clipping cut off, now reach further.
     """
     from .policies import load_policy
 
@@ -264,9 +277,22 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
             widened = torch.zeros_like(target[key])
             widened[:, index] = value
             target[key] = widened
+        elif key in ACTION_KEYS and target[key].shape[0] == value.shape[0] + 1 == 7:  # an added clock-rate action
+            widened = torch.zeros_like(target[key])  # its mean starts at 0: the clock at its own rate
+            widened[:6] = value
+            if key == "log_std":
+                widened[6] = value.mean()
+            target[key] = widened
         else:
             raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
                              f"{tuple(target[key].shape)} here (another net_arch?)")
+    old, new = trained.env_config, env_config
+    if (new is not None and old.action_mode == new.action_mode == "residual"
+            and old.residual_range_rad != new.residual_range_rad):
+        ratio = old.residual_range_rad / new.residual_range_rad  # the same offsets in rad, in the new action's units
+        for key in ACTION_KEYS:  # the six joints' entries (a clock-rate action is not an offset)
+            target[key] = target[key].clone()
+            target[key][:6] = target[key][:6] + math.log(ratio) if key == "log_std" else target[key][:6] * ratio
     model.policy.load_state_dict(target)
     if trained.normalizer is not None:
         rms, source_rms = normalizer.obs_rms, trained.normalizer.obs_rms
@@ -428,7 +454,7 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
             vec = VecNormalize(vec, norm_obs=True, norm_reward=ppo_config.normalize_reward, gamma=ppo_config.gamma)
             model = _new_model(vec, ppo_config, seed)
             if preset_info["init_from"]:
-                warm_start(model, vec, preset_info["init_from"], preset_info["observation_names"])
+                warm_start(model, vec, preset_info["init_from"], preset_info["observation_names"], env_config)
             done_before = 0
             start_wall = 0.0
         _write_json(folder / PRESET_FILE, preset_info)

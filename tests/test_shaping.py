@@ -118,6 +118,19 @@ def test_stance_dorsiflexion_carries_the_hips_over_a_bent_landing_leg():
     assert reference_leg(0.3, GaitConfig(stance_ankle_deg=0.0)) == reference_leg(0.3, GaitConfig())
 
 
+def test_half_stride_offsets_move_the_reference_of_each_leg_role():
+    """first_half_* for the leg carrying the body (its stride's first half), second_half_* for the other."""
+    offsets = dict(first_half_hip_deg=-10.0, first_half_knee_deg=5.0, first_half_ankle_deg=8.0,
+                   second_half_hip_deg=4.0, second_half_knee_deg=-6.0, second_half_ankle_deg=3.0)
+    plain, moved = GaitConfig(clock_hz=0.9), GaitConfig(clock_hz=0.9, **offsets)
+    for p in np.linspace(0, 0.99, 23):
+        change = np.degrees(np.subtract(reference_leg(p, moved), reference_leg(p, plain)))
+        expected = (-10.0, -5.0, 8.0) if p % 1.0 < 0.5 else (4.0, 6.0, 3.0)  # flexion makes the knee's angle negative
+        assert change == pytest.approx(expected)
+    both = np.degrees(np.subtract(reference_pose(0.2, moved), reference_pose(0.2, plain)))
+    assert both == pytest.approx((-10.0, -5.0, 8.0, 4.0, 6.0, 3.0))  # the right leg is half a stride on
+
+
 def test_a_waiting_clock_slows_while_the_body_stands_still():
     """With clock_wait_mps, a walker that does not move forward sees its clock run at CLOCK_MIN_RATE."""
     from exo2d.shaping import CLOCK_MIN_RATE
@@ -136,6 +149,31 @@ def test_a_waiting_clock_slows_while_the_body_stands_still():
     assert phases[0.5] == pytest.approx(CLOCK_MIN_RATE * 0.9, abs=0.03)  # it waited
     with pytest.raises(Exception, match="clock_wait_mps"):
         GaitConfig(clock_hz=0.9, clock_wait_mps=-0.1)
+
+
+def test_a_clock_rate_action_holds_back_or_hurries_the_gait_clock():
+    """EnvConfig.clock_rate_action: a seventh action; the clock runs at 1 + rate * action of clock_hz."""
+    from exo2d.presets import WALK
+
+    config = WALK.env_config(clock_rate_action=0.5, mirror_phase=False)  # unmirrored: the clock seen as it is
+    names = observation_names(config)
+    sin_i, cos_i = names.index("clock_sin"), names.index("clock_cos")
+    phases = {}
+    for rate in (-1.0, 0.0, 0.6):
+        env = Exo2DEnv(config=config)
+        assert env.action_space.shape == (7,)
+        env.reset(seed=0)
+        for _ in range(15):  # 0.5 s of physics, the same whatever the clock's rate
+            obs, *_ = env.step(np.array([0, 0, 0, 0, 0, 0, rate], dtype=np.float32))
+        phases[rate] = (math.atan2(obs[sin_i], obs[cos_i]) / (2 * math.pi)) % 1.0
+    assert phases[0.0] == pytest.approx(0.45, abs=1e-5)  # 0.5 s at 0.9 Hz
+    assert phases[-1.0] == pytest.approx(0.5 * 0.45, abs=1e-5) and phases[0.6] == pytest.approx(1.3 * 0.45, abs=1e-5)
+    with pytest.raises(ValueError, match=r"shape \(7,\).*clock_rate"):
+        env.step(np.zeros(6, dtype=np.float32))
+    with pytest.raises(ValueError, match="clock_rate_action"):
+        WALK.env_config(clock_rate_action=0.9)  # the clock would nearly stop, or run backwards
+    with pytest.raises(ValueError, match="clock_rate_action needs gait"):
+        Exo2DEnv(clock_rate_action=0.5)  # the case report's env has no clock
 
 
 def test_a_start_ramp_grows_the_reference_from_standing():

@@ -246,6 +246,66 @@ def test_a_warm_start_with_a_memory_acts_like_its_source_and_gives_the_memory_it
     vec.close()
 
 
+def test_a_warm_start_with_a_wider_residual_asks_for_the_same_joint_offsets_in_radians():
+    """--set residual_range_rad on a fine-tuning run: the action layer is rescaled, not reinterpreted."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exo2d.env import observation_names
+    from exo2d.train import make_vec_env, warm_start
+
+    source = load_policy("walk")
+    old_range = source.env_config.residual_range_rad
+    config = get_preset("walk").env_config(residual_range_rad=2 * old_range)
+    vec = VecNormalize(make_vec_env(config, TINY, seed=0))
+    model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0)
+    warm_start(model, vec, "walk", list(observation_names(config)), config)
+    obs, _ = source.make_env().reset(seed=0)
+    with torch.no_grad():
+        def offsets(policy, normalizer, residual):  # the Gaussian's mean and spread, in rad of joint offset
+            distribution = policy.get_distribution(torch.as_tensor(normalizer.normalize_obs(obs)[None])).distribution
+            return distribution.mean.numpy()[0] * residual, distribution.stddev.numpy()[0] * residual
+        before = offsets(source.model.policy, source.normalizer, old_range)
+        after = offsets(model.policy, vec, 2 * old_range)
+    assert np.allclose(after[0], before[0], atol=1e-5) and np.allclose(after[1], before[1], atol=1e-6)
+    assert not np.allclose(model.policy.state_dict()["action_net.bias"].numpy(),
+                           source.model.policy.state_dict()["action_net.bias"].numpy())  # rescaled, not copied
+    vec.close()
+
+
+def test_a_warm_start_with_a_clock_rate_action_acts_like_its_source_with_the_clock_at_its_rate():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exo2d.env import observation_names
+    from exo2d.train import make_vec_env, warm_start
+
+    config = get_preset("walk").env_config(clock_rate_action=0.5)
+    vec = VecNormalize(make_vec_env(config, TINY, seed=0))
+    model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0)
+    warm_start(model, vec, "walk", list(observation_names(config)), config)
+    source = load_policy("walk")
+    obs, _ = source.make_env().reset(seed=0)
+    action, _ = model.predict(vec.normalize_obs(obs.astype(np.float32)), deterministic=True)
+    assert action.shape == (7,) and action[6] == 0.0  # the clock at its own rate
+    assert np.allclose(action[:6], source(obs), atol=1e-5)
+    vec.close()
+
+
+def test_a_policy_with_a_clock_rate_action_trains_loads_and_is_refused_by_a_six_action_env(tmp_path):
+    folder = tmp_path / "clock"
+    train(tiny("walk", clock_rate_action=0.5), folder, steps=512, seed=0, progress_bar=False, gif_seconds=0.5,
+          checkpoints=1)
+    policy = load_policy(folder)
+    env = policy.make_env()
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.shape == (7,) and policy(obs).shape == (7,)
+    env.step(policy(obs))
+    with pytest.raises(Exo2DError, match="takes 7 actions and the env 6"):
+        load_policy(folder, env_config=get_preset("walk").env_config())
+
+
 def test_a_warm_start_from_a_policy_that_saw_more_is_refused(tmp_path):
     # the walk policy's observation has a gait clock, which the case-report env does not
     with pytest.raises(Exo2DError, match="cannot start from this policy.*clock_sin"):
