@@ -6,13 +6,14 @@ Each MODEL walks ``--episodes`` episodes of up to 10 s (env seeds 1000 on) of th
 the env ``exo2d compare`` uses, told the true activity (as ``benchmarks/stairs.py``). Per episode
 it prints, over the single-support steps, how often the stance ankle was at its dorsiflexion limit
 and each motor at its torque limit (the torque read from the motor's impulse in the control
-step's last physics substep), and over the whole episode how often the policy's action is at the
-end of its range (a residual policy there asks for the whole ``residual_range_rad``); at the end,
-the policy's mean offset from the reference over all the episodes, per joint and leg role, as the
-``GaitConfig`` ``*_half_*`` offsets that would move the reference there (with ``mirror_phase``, the
-policy's first three actions are always for the leg in the first half of its stride); for an episode that fell, the last ``--last`` seconds: the stance
-foot's pitch (toes up positive), the centre of mass of the whole body ahead of the stance ankle
-(the sole reaches from ``-heel_length`` to ``toe_length``), the pelvis's speed and tilt. The
+step's last physics substep), and over the whole episode how often each joint's action is at the
+end of its range (a residual policy there asks for the whole ``residual_range_rad``). For an
+episode that fell it prints the last ``--last`` seconds: the stance foot's pitch (toes up
+positive), the centre of mass of the whole body ahead of the stance ankle (the sole reaches from
+``-heel_length`` to ``toe_length``), the pelvis's speed and tilt. At the end it prints the policy's
+mean offset from the reference over all the episodes, per joint and leg role, as the
+``GaitConfig`` ``*_half_*`` offsets that would move the reference there (with ``mirror_phase``,
+the policy's first three actions are always for the leg in the first half of its stride). The
 stairs findings in docs/reference/training.md were measured with it.
 """
 
@@ -79,7 +80,7 @@ def main() -> None:
         at_limit = np.mean([r["ankle_deg"] >= dorsiflexion_limit - 1.0 for r in single])
         saturated = np.mean([r["torque"] >= AT_LIMIT for r in single], axis=0)
         swing_hip = np.mean([r["swing_hip"] >= AT_LIMIT for r in single])
-        clipped = np.mean(actions, axis=0).reshape(2, 3).mean(axis=0)  # per joint, both legs
+        clipped = np.mean(actions, axis=0)[:6].reshape(2, 3).mean(axis=0)  # per joint, both legs (not a clock rate)
         print(f"episode {k} (seed {config.seed + k}): {info['time']:.1f} s, {info['distance']:.2f} m, "
               f"{'fell' if info['fell'] else 'stayed up'}; in single support the stance ankle at its dorsiflexion "
               f"limit {at_limit:.0%} of the time, at the torque limit: stance hip {saturated[0]:.0%}, knee "
@@ -92,7 +93,7 @@ def main() -> None:
                       f"pelvis {r['vx']:+.2f} m/s, tilt {r['tilt_deg']:+5.1f} deg")
 
     if env.config.action_mode == "residual" and env.config.mirror_phase:
-        offsets = np.degrees(np.mean(emitted, axis=0) * env.config.residual_range_rad)
+        offsets = np.degrees(np.mean(emitted, axis=0)[:6] * env.config.residual_range_rad)
         offsets[[1, 4]] *= -1  # a knee's joint angle is negative in flexion; the offsets count flexion positive
         names = [f"{half}_half_{joint}_deg" for half in ("first", "second") for joint in ("hip", "knee", "ankle")]
         print("the policy's mean offset from the reference, as the reference's half-stride offsets (degrees): "

@@ -851,13 +851,14 @@ class Exo2DEnv(gym.Env):
         """With the reference's ``clock_wait_mps`` set, the clock ran slower over the step just taken when the pelvis
         was slower than that: at the pelvis's share of it, and at least ``CLOCK_MIN_RATE``. With
         ``clock_rate_action``, it ran at the rate the action's seventh entry asked for."""
+        c = self.config
         if clock_action:
-            self._clock_lag -= self.config.clock_rate_action * clock_action * self._control_dt * self.config.gait.clock_hz
+            self._clock_lag -= c.clock_rate_action * clock_action * self._control_dt * c.gait.clock_hz
         wait = self._reference.clock_wait_mps
         if wait > 0:
             rate = min(1.0, max(CLOCK_MIN_RATE, self._state.pelvis_velocity[0] / wait))
             slowing = self._blend_weight(self._time) * (1.0 - rate)  # the wait blends in with its mode
-            self._clock_lag += slowing * self._control_dt * self.config.gait.clock_hz
+            self._clock_lag += slowing * self._control_dt * c.gait.clock_hz
 
     def _update_moving_leg(self) -> None:
         """Decide, at this step boundary, which leg the next action drives."""

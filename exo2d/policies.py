@@ -128,8 +128,8 @@ def load_policy(model: Union[str, Path], env_config: Optional[EnvConfig] = None,
     check_layout(trained_names, env_names, str(folder))
     if action_size(config) != action_size(trained_config):
         raise Exo2DError(f"{folder}: this policy takes {action_size(trained_config)} actions and the env "
-                         f"{action_size(config)} (EnvConfig.clock_rate_action: {trained_config.clock_rate_action} there, "
-                         f"{config.clock_rate_action} here)")
+                         f"{action_size(config)} (EnvConfig.clock_rate_action: {trained_config.clock_rate_action} "
+                         f"there, {config.clock_rate_action} here)")
     weights = load_policy_weights(model_path, len(env_names), action_size(config), net_arch, log_std_init)
     normalize_path = folder / NORMALIZE_FILE
     if normalize_path.is_file():

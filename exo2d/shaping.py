@@ -180,8 +180,9 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
         offsets = (gait.first_half_hip_deg, gait.first_half_knee_deg, gait.first_half_ankle_deg)
     else:
         offsets = (gait.second_half_hip_deg, gait.second_half_knee_deg, gait.second_half_ankle_deg)
-    if any(offsets):
-        hip, knee, ankle = hip + math.radians(offsets[0]), knee - math.radians(offsets[1]), ankle + math.radians(offsets[2])
+    if any(offsets):  # a knee's angle is negative in flexion
+        hip, knee, ankle = (hip + math.radians(offsets[0]), knee - math.radians(offsets[1]),
+                            ankle + math.radians(offsets[2]))
     return hip, knee, ankle
 
 
