@@ -254,9 +254,14 @@ def memory_source(name: str) -> Optional[Tuple[str, int]]:
     return None
 
 
+def action_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
+    """Names of the action's entries, in order: the six joints, and the clock's rate with ``clock_rate_action``."""
+    return ACTION_NAMES + (("clock_rate",) if config is not None and config.clock_rate_action > 0 else ())
+
+
 def action_size(config: Optional[EnvConfig] = None) -> int:
-    """How many actions the env takes: the six joints, and the clock's rate with ``clock_rate_action``."""
-    return 7 if config is not None and config.clock_rate_action > 0 else 6
+    """How many actions the env takes (``action_names``)."""
+    return len(action_names(config))
 
 
 def observation_names(config: Optional[EnvConfig] = None) -> Tuple[str, ...]:
@@ -397,8 +402,8 @@ class Exo2DEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
         table = observation_table(config)
         self.observation_names = tuple(name for name, _, _ in table)
-        self._action_names = ACTION_NAMES + (("clock_rate",) if config.clock_rate_action > 0 else ())
-        self.action_space = spaces.Box(-1.0, 1.0, (action_size(config),), dtype=np.float32)
+        self._action_names = action_names(config)
+        self.action_space = spaces.Box(-1.0, 1.0, (len(self._action_names),), dtype=np.float32)
         self._obs_low = np.array([low for _, low, _ in table], dtype=np.float32)
         self._obs_high = np.array([high for _, _, high in table], dtype=np.float32)
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float32)
@@ -487,7 +492,7 @@ class Exo2DEnv(gym.Env):
 
     def _mode_pose(self, time: float) -> Tuple[float, ...]:
         """The current mode's reference at ``time``, blended in from the last mode's over ``mode_blend_s``."""
-        phase = time * self.config.gait.clock_hz - self._clock_lag
+        phase = self._phase(time)
         pose = reference_pose(phase, self._reference)
         weight = self._blend_weight(time)
         if weight >= 1.0:
@@ -570,7 +575,7 @@ class Exo2DEnv(gym.Env):
         self._required_m = -c.min_speed_mps * c.min_speed_grace_s if c.min_speed_mps is not None else 0.0
         self._x0 = self.biped.pelvis.position.x
         self._time = 0.0
-        self._clock_lag = 0.0  # strides the gait clock has fallen behind time * clock_hz (GaitConfig.clock_wait_mps)
+        self._clock_lag = 0.0  # strides the clock is behind time * clock_hz (clock_wait_mps, clock_rate_action)
         self._steps = 0
         self._swing_time = 0.0
         self._airborne_s = 0.0
@@ -843,9 +848,9 @@ class Exo2DEnv(gym.Env):
         ground = self.course.height_at(0.5 * (joints[0][0][0] + joints[1][0][0]))  # under the hips' midpoint
         self._points, self._hip_points = self.biped.reward_frame(state, ground)
 
-    def _phase(self) -> float:
-        """The gait clock now, in strides: ``time * clock_hz``, less what it has waited."""
-        return self._time * self.config.gait.clock_hz - self._clock_lag
+    def _phase(self, time: Optional[float] = None) -> float:
+        """The gait clock at ``time`` (default: now), in strides: ``time * clock_hz``, less what it has waited."""
+        return (self._time if time is None else time) * self.config.gait.clock_hz - self._clock_lag
 
     def _advance_clock(self, clock_action: float) -> None:
         """With the reference's ``clock_wait_mps`` set, the clock ran slower over the step just taken when the pelvis
