@@ -102,6 +102,15 @@ STAIRS_UP_GAIT: Tuple[Tuple[str, float], ...] = (("swing_hip_deg", 20.0), ("land
 climbing stairs flex the hip about 60 and the knee about 90-100 degrees (Riener, Rabuffetti, Frigo 2002, Gait &
 Posture 15)."""
 
+STAIRS_UP_TREAD_GAIT: Tuple[Tuple[str, float], ...] = (("swing_hip_deg", 35.0), ("landing_knee_deg", 45.0),
+                                                       ("swing_knee_deg", 90.0), ("hip_swing_deg", 10.0),
+                                                       ("swing_knee_peak", 0.5))
+"""A stairs-up mode of one tread a step, sized for 15 cm stairs of 30 cm tread: on the walk's final reference
+(the ``har-walk`` env's gait), ``reference_step`` puts its landing foot 0.30 m ahead of the other and lifts it
+about 9 cm higher than the walk lands it, and its swing foot stays about 11 cm higher than the walk's while
+it passes the other. ``STAIRS_UP_GAIT`` with ``hip_swing_deg`` 10 steps one tread too (0.27 m) but lands
+the foot barely higher than the walk (about 1 cm): a step for low stairs."""
+
 STAIR_ASCENT: Tuple[Tuple[float, float, float, float], ...] = (
     # (stride phase, hip, knee flexion, ankle dorsiflexion), degrees; phase 0 = the foot lands on the next stair
     (0.0, 58.0, 60.0, 5.0), (0.1, 50.0, 48.0, 12.0), (0.2, 38.0, 30.0, 15.0), (0.3, 25.0, 15.0, 12.0),
@@ -209,6 +218,38 @@ def reference_clearance(p: float, gait: GaitConfig, body: "BodyConfig") -> float
         return ankle_y + min(math.sin(foot) * x + math.cos(foot) * y for x, y in outline)
 
     return lowest(*reference_leg(p, gait)) - lowest(*reference_leg(p + 0.5, gait))
+
+
+@dataclass(frozen=True)
+class ReferenceStep:
+    """What stair a reference gait's step fits (``reference_step``), with the pelvis upright."""
+
+    length_m: float
+    """How far ahead of the other foot the landing foot comes down (ankle to ankle, at heel strike)."""
+    landing_height_m: float
+    """The landing foot's lowest sole point above the other foot's at heel strike (``reference_clearance``)."""
+    passing_clearance_m: float
+    """The least height of the swing foot's lowest sole point above the other foot's while it is ahead of it in
+    swing: what a stair's nosing ahead of the stance foot must stay below."""
+
+
+def reference_step(gait: GaitConfig, body: "BodyConfig") -> ReferenceStep:
+    """The step of the reference gait ``gait`` for ``body``: its length, the landing foot's height and the swing
+    foot's clearance as it passes the other, by forward kinematics with the pelvis upright.
+
+    A tool for sizing a stairs mode (``ActivityConfig.gaits``): compare a mode's figures with the walk's. They are
+    the reference's, not the walker's: the policy's residual, its pelvis and its tracking errors move the feet.
+    """
+    def ankle_x(hip: float, knee: float, _ankle: float) -> float:
+        return body.thigh_length * math.sin(hip) + body.shank_length * math.sin(hip + knee)
+
+    def ahead(p: float) -> float:  # the leg at phase p's ankle ahead of the other's
+        return ankle_x(*reference_leg(p, gait)) - ankle_x(*reference_leg(p + 0.5, gait))
+
+    swing = np.linspace(gait.stance_fraction, 1.0, 201)
+    passing = [reference_clearance(p, gait, body) for p in swing if ahead(p) >= 0.0]
+    return ReferenceStep(length_m=ahead(0.0), landing_height_m=reference_clearance(0.0, gait, body),
+                         passing_clearance_m=min(passing) if passing else reference_clearance(1.0, gait, body))
 
 
 def r_imitation(angles: Sequence[float], reference: Sequence[float], config: GaitConfig) -> float:

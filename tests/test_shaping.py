@@ -212,3 +212,27 @@ def test_a_start_ramp_grows_the_reference_from_standing():
     assert joint_travel(5.0, 5) < 0.2 * joint_travel(0.0, 5)
     with pytest.raises(ValueError, match="start_ramp_s"):
         GaitConfig(start_ramp_s=-1.0)
+
+
+def test_reference_step_sizes_the_stairs_modes_against_the_walk():
+    """The one-tread mode for 15 cm stairs lands a 30 cm step about 9 cm higher than the walk; the low one does not."""
+    import dataclasses
+
+    from exo2d.activity import ActivityConfig
+    from exo2d.body import BodyConfig
+    from exo2d.presets import get_preset
+    from exo2d.shaping import STAIRS_UP_GAIT, STAIRS_UP_TREAD_GAIT, reference_step
+
+    body = BodyConfig()
+    base = GaitConfig(**get_preset("har-walk").env["gait"])  # the walk's final reference, as har-walk has it
+    walk = reference_step(base, body)
+    tread = reference_step(dataclasses.replace(base, **dict(STAIRS_UP_TREAD_GAIT)), body)
+    low = reference_step(dataclasses.replace(base, **dict(STAIRS_UP_GAIT), hip_swing_deg=10.0), body)
+    assert walk.length_m == pytest.approx(0.51, abs=0.02)  # the walk's step
+    assert tread.length_m == pytest.approx(0.30, abs=0.02) and low.length_m == pytest.approx(0.27, abs=0.02)
+    assert 0.07 < tread.landing_height_m - walk.landing_height_m < 0.11
+    assert tread.passing_clearance_m - walk.passing_clearance_m > 0.09  # clears a higher nosing as it passes
+    assert low.landing_height_m - walk.landing_height_m < 0.03
+    assert low.passing_clearance_m - walk.passing_clearance_m < 0.02
+    for fields in (STAIRS_UP_GAIT, STAIRS_UP_TREAD_GAIT):  # both are modes ActivityConfig.gaits accepts
+        ActivityConfig(activity="stairs_up", gaits=(("stairs_up", fields),))
