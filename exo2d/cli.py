@@ -35,7 +35,21 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from .rollout import render_gif
 
     check_file(args.out)
-    episode = render_gif(args.model, args.out, seconds=args.seconds, seed=args.seed, trust=args.trust)
+    model, config = args.model, None
+    if args.on is not None:  # one row of the comparison: its stairs or slope, the activity told as there
+        from pathlib import Path
+
+        from .compare import CompareConfig, row_config
+        from .policies import BUNDLED, load_policy
+
+        if not Path(args.model).exists() and args.model not in BUNDLED:
+            raise Exo2DError(f"--on needs a trained policy (a training folder or one of {', '.join(BUNDLED)}), "
+                             f"got {args.model!r}")
+        model = load_policy(args.model, trust=args.trust)
+        terrain = CompareConfig(seconds=args.seconds, stair_rise_m=args.stair_rise, stair_run_m=args.stair_run,
+                                slope_deg=args.slope)
+        config = row_config(model, args.on, args.seconds, terrain)
+    episode = render_gif(model, args.out, seconds=args.seconds, seed=args.seed, config=config, trust=args.trust)
     end = "fell" if episode.terminated else "did not fall"
     seconds = episode.infos[-1]["time"] if episode.infos else 0.0
     print(f"wrote {args.out}: {len(episode.frames)} frames, {seconds:.1f} s, "
@@ -388,6 +402,17 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--seconds", type=_positive_float, default=10.0, help="simulated seconds (default: 10)")
     render.add_argument("--seed", type=_seed, default=0, help="seed of the reset and of the random policy (default: 0)")
     render.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
+    from .compare import COMPARE_ACTIVITIES as COMPARE_ROWS  # light: no physics, no torch
+
+    render.add_argument("--on", choices=COMPARE_ROWS, metavar="ROW",
+                        help=f"draw it on a row of exo2d compare: {', '.join(COMPARE_ROWS)} (default: the env it "
+                             "was trained in)")
+    render.add_argument("--stair-rise", type=float, default=0.15, metavar="M",
+                        help="with --on: rise of each stair (default: 0.15)")
+    render.add_argument("--stair-run", type=float, default=0.30, metavar="M",
+                        help="with --on: tread of each stair (default: 0.30)")
+    render.add_argument("--slope", type=float, default=10.0, metavar="DEG",
+                        help="with --on: incline of the slope (default: 10)")
     render.set_defaults(func=_cmd_render)
 
     plot = sub.add_parser("plot", help="draw a rollout's gait (against a normal band) or its reward terms",

@@ -149,6 +149,16 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     return env.for_evaluation()
 
 
+def row_config(policy: Any, activity: str, seconds: float = 10.0, config: CompareConfig = CompareConfig()) -> "EnvConfig":
+    """The env a trained ``policy`` (``exo2d.policies.load_policy``) meets on one row of the comparison: its own
+    settings and gait modes, on the comparison's stairs or slope, told the activity if it was trained told it.
+    What ``exo2d render --on`` draws."""
+    if activity not in COMPARE_ACTIVITIES:
+        raise Exo2DError(f"unknown comparison row {activity!r}: expected one of {', '.join(COMPARE_ACTIVITIES)}")
+    controller = policy_controller("policy", policy)
+    return _evaluation_config(controller.env_values, activity, controller.told, seconds, config)
+
+
 def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk") -> List[Controller]:
     """The PD baseline and the two trained policies (names of bundled policies, or training folders)."""
     from .baseline import PDConfig, PDWalker, pd_env_options

@@ -219,3 +219,18 @@ def test_a_bad_setting_is_one_line_before_any_work(tmp_path, setting, message):
     result = run("train", "--preset", "walk", "--set", setting, "--out", str(tmp_path / "run"))
     assert result.returncode == 2 and message in result.stderr and result.stderr.count("\n") == 1
     assert result.stdout == "" and not (tmp_path / "run").exists()
+
+
+def test_render_on_a_comparison_row_draws_a_trained_policy_there(tmp_path):
+    out = tmp_path / "up.gif"
+    result = run("render", "har-walk", "--on", "stairs_up", "--stair-rise", "0.12", "--seconds", "0.5",
+                 "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    with Image.open(out) as gif:
+        assert gif.n_frames == 16
+    result = run("render", "zero", "--on", "stairs_up", "--out", str(tmp_path / "x.gif"))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == [
+        "exo2d: error: --on needs a trained policy (a training folder or one of walk, case-report, har-walk, "
+        "terrains), got 'zero'"]
+    assert not (tmp_path / "x.gif").exists()

@@ -687,3 +687,25 @@ def test_an_activity_schedule_sets_the_label_before_the_steps_observation():
     env.set_activity_schedule(None)
     env.step(np.zeros(6))
     assert len(told) == 5
+
+
+def test_row_config_puts_a_trained_policy_on_a_comparison_row():
+    """The env ``exo2d render --on`` draws: the row's ground, the policy's own settings, the label as trained."""
+    from exo2d.compare import CompareConfig, row_config
+    from exo2d.errors import Exo2DError
+    from exo2d.policies import load_policy
+
+    told = load_policy("har-walk")
+    config = row_config(told, "stairs_up", 5.0, CompareConfig(stair_rise_m=0.12, stair_run_m=0.28))
+    assert config.activity.activity == "stairs_up" and config.activity.in_observation
+    assert (config.terrain.step_rise_m, config.terrain.step_run_m, config.terrain.step_rise_range_m) == (0.12, 0.28, None)
+    assert config.max_episode_seconds == 5.0 and config.memory_steps == told.env_config.memory_steps
+    env = Exo2DEnv(config=config)
+    env.reset(seed=0)
+    start = config.terrain.feature_start_m
+    heights = {round(env.course.height_at(x), 3) for x in np.arange(0.0, start + 1.0, 0.01)}
+    assert {0.0, 0.12, 0.24} <= heights  # the first stairs, 12 cm each
+    assert not row_config(load_policy("terrains"), "walk").activity.in_observation
+    assert row_config(told, "slope_down").terrain.slope_deg == -10.0
+    with pytest.raises(Exo2DError, match="unknown comparison row 'stairs'"):
+        row_config(told, "stairs")
