@@ -46,8 +46,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
             raise Exo2DError(f"--on needs a trained policy (a training folder or one of {', '.join(BUNDLED)}), "
                              f"got {args.model!r}")
         model = load_policy(args.model, trust=args.trust)
-        terrain = CompareConfig(seconds=args.seconds, stair_rise_m=args.stair_rise, stair_run_m=args.stair_run,
-                                slope_deg=args.slope)
+        terrain = CompareConfig(stair_rise_m=args.stair_rise, stair_run_m=args.stair_run, slope_deg=args.slope)
         config = row_config(model, args.on, args.seconds, terrain)
     episode = render_gif(model, args.out, seconds=args.seconds, seed=args.seed, config=config, trust=args.trust)
     end = "fell" if episode.terminated else "did not fall"
