@@ -75,7 +75,7 @@ def test_slip_term_by_hand_and_in_the_env():
 def test_the_stair_ascent_pattern_steps_one_tread_up_and_blends_with_walking():
     """The fitted curve passes within 2 degrees of its key poses; its landing foot is a 15 cm, 30 cm stair away."""
     from exo2d.body import BodyConfig
-    from exo2d.shaping import STAIR_ASCENT, reference_clearance, stair_ascent_leg
+    from exo2d.shaping import STAIR_ASCENT, reference_clearance, reference_step, stair_ascent_leg
 
     for p, hip, knee, ankle in STAIR_ASCENT:
         got = [math.degrees(a) for a in stair_ascent_leg(p)]
@@ -83,10 +83,7 @@ def test_the_stair_ascent_pattern_steps_one_tread_up_and_blends_with_walking():
     stairs, walking = GaitConfig(clock_hz=0.9, stair_pattern=1.0), GaitConfig(clock_hz=0.9)
     body = BodyConfig()
 
-    def ankle_x(hip, knee, _):
-        return body.thigh_length * math.sin(hip) + body.shank_length * math.sin(hip + knee)
-
-    step = ankle_x(*reference_leg(0.0, stairs)) - ankle_x(*reference_leg(0.5, stairs))
+    step = reference_step(stairs, body).length_m
     assert step == pytest.approx(0.30, abs=0.02)  # one 30 cm tread
     lift = reference_clearance(0.0, stairs, body) - reference_clearance(0.0, walking, body)
     assert 0.12 < lift < 0.20  # the landing foot a 15 cm stair higher than walking lands it
@@ -139,11 +136,11 @@ def test_a_shorter_hip_swing_shortens_the_reference_step_and_nothing_else():
     for p in phases:  # the knee and ankle keep their shape
         assert reference_leg(p, short)[1:] == pytest.approx(reference_leg(p, GaitConfig(clock_hz=0.9))[1:])
 
+    from exo2d.body import BodyConfig
+    from exo2d.shaping import reference_step
+
     def feet_apart(gait: GaitConfig) -> float:  # the ankles' distance at heel strike (phase 0), legs of 0.4 m
-        hip_l, knee_l, _ = reference_leg(0.0, gait)
-        hip_r, knee_r, _ = reference_leg(0.5, gait)
-        ankle_x = [0.4 * (math.sin(h) + math.sin(h + k)) for h, k in ((hip_l, knee_l), (hip_r, knee_r))]
-        return ankle_x[0] - ankle_x[1]
+        return reference_step(gait, BodyConfig()).length_m
 
     assert feet_apart(GaitConfig(clock_hz=0.9)) == pytest.approx(0.47, abs=0.01)  # the walk's step
     assert feet_apart(short) == pytest.approx(0.27, abs=0.01)  # about one 30 cm tread
