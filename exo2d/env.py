@@ -182,9 +182,11 @@ class EnvConfig:
 
     def for_evaluation(self) -> "EnvConfig":
         """This env without its training-only devices, for measuring a policy: full-height stairs (no height
-        curriculum), no speed line and no flight limit, so only a fall ends an episode early."""
+        curriculum), the stated slope (no range), no speed line and no flight limit, so only a fall ends an episode
+        early."""
         return dataclasses.replace(self, terrain=dataclasses.replace(self.terrain, step_rise_range_m=None,
-                                                                     step_rise_increment_m=None),
+                                                                     step_rise_increment_m=None,
+                                                                     slope_range_deg=None),
                                    min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None)
 
     @property

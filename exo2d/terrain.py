@@ -39,6 +39,9 @@ early having gained less than this many stairs of height."""
 RISE_RANGE = Interval(closed=True, within=(0.0, 1.0), optional=True)
 """A curriculum of stair heights: None, or (low, high) m with 0 <= low <= high <= 1."""
 
+SLOPE_RANGE = Interval(closed=True, within=(-44.0, 44.0), optional=True)
+"""A range of slopes: None, or (low, high) degrees with -44 <= low <= high <= 44."""
+
 
 @dataclass(frozen=True)
 class Terrain:
@@ -72,6 +75,9 @@ class Terrain:
     its next stairs up by this much after an episode that ended only at its time limit, and down after one that
     ended early without gaining ``STAIRS_TO_STAY`` stairs of height (Rudin et al. 2021's game-inspired
     curriculum); None: drawn uniformly."""
+    slope_range_deg: Annotated[Optional[Tuple[float, float]], SLOPE_RANGE] = None
+    """Training: draw each episode's incline uniformly from (low, high) degrees, e.g. (-10, 10) for slopes up and
+    down under the one "slope" activity; None: always ``slope_deg``."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -83,13 +89,17 @@ class Terrain:
 
     def course(self, rng: Optional[np.random.Generator] = None, rise_m: Optional[float] = None) -> "Course":
         """A new ``Course`` of this terrain (one per episode); ``rng`` draws the stair height of a curriculum, or
-        ``rise_m`` (an adaptive curriculum's height) sets it."""
+        ``rise_m`` (an adaptive curriculum's height) sets it; ``rng`` also draws the incline of a slope range."""
+        terrain = self
         if rise_m is not None:
-            return Course(replace(self, step_rise_m=float(rise_m), step_rise_range_m=None, step_rise_increment_m=None))
-        if self.step_rise_range_m is not None and rng is not None:
+            terrain = replace(terrain, step_rise_m=float(rise_m), step_rise_range_m=None, step_rise_increment_m=None)
+        elif self.step_rise_range_m is not None and rng is not None:
             low, high = self.step_rise_range_m
-            return Course(replace(self, step_rise_m=float(rng.uniform(low, high)), step_rise_range_m=None))
-        return Course(self)
+            terrain = replace(terrain, step_rise_m=float(rng.uniform(low, high)), step_rise_range_m=None)
+        if self.slope_range_deg is not None and rng is not None:
+            low, high = self.slope_range_deg
+            terrain = replace(terrain, slope_deg=float(rng.uniform(low, high)), slope_range_deg=None)
+        return Course(terrain)
 
     # A Terrain also answers like the course it starts, for code that only draws or measures.
     def height_at(self, x: float) -> float:

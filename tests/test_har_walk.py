@@ -665,6 +665,29 @@ def test_the_adaptive_stair_curriculum_raises_the_stairs_after_a_full_episode_an
         Terrain(kind="stairs_up", step_rise_increment_m=0.01)
 
 
+def test_a_slope_range_draws_each_episodes_incline_up_or_down_and_evaluation_keeps_the_stated_one():
+    config = get_preset("har-walk").env_config(max_episode_seconds=1.0)
+    config = dataclasses.replace(config, activity=dataclasses.replace(config.activity, choices=("slope",)),
+                                 terrain=dataclasses.replace(config.terrain, slope_range_deg=(-10.0, 10.0)))
+    env = Exo2DEnv(config=config)
+    inclines = []
+    for seed in range(12):
+        env.reset(seed=seed)
+        incline = env.course.terrain.slope_deg
+        assert -10.0 <= incline <= 10.0
+        start = config.terrain.feature_start_m  # the ground really has that incline
+        assert env.course.height_at(start + 2.0) - env.course.height_at(start) == pytest.approx(
+            2.0 * math.tan(math.radians(incline)), abs=1e-6)
+        inclines.append(incline)
+    assert min(inclines) < -2.0 and max(inclines) > 2.0  # both ways
+    env.reset(seed=3)
+    assert env.course.terrain.slope_deg == inclines[3]  # same seed, same slope
+    assert Exo2DEnv(config=config.for_evaluation()).config.terrain.slope_range_deg is None
+    assert Terrain(kind="slope", slope_deg=7.0).course(np.random.default_rng(0)).terrain.slope_deg == 7.0
+    with pytest.raises(Exo2DError, match="slope_range_deg"):
+        Terrain(slope_range_deg=(10.0, -10.0))
+
+
 def test_an_activity_schedule_sets_the_label_before_the_steps_observation():
     """set_activity_schedule: the env asks the schedule after each step; the returned observation shows its label."""
     env = Exo2DEnv(activity=ActivityConfig(activity="walk"))
