@@ -55,6 +55,10 @@ class GaitConfig:
     landing_knee_deg: NonNegative = 0.0
     """Knee flexion the reference adds at heel strike, straightening over early stance (degrees): the leg that
     lands on a higher stair lands bent and lifts the body as it extends."""
+    descent_knee_deg: NonNegative = 0.0
+    """Knee flexion the reference adds over late stance, most as the other foot lands (degrees), with half of it
+    at the hip, so the foot stays under the hip as it lowers: the trailing leg bends and lowers the body onto the
+    tread below while the other leg reaches down to it (a stair descent)."""
     stance_ankle_deg: NonNegative = 0.0
     """Dorsiflexion the reference adds over early and mid stance (degrees): the shank leans further over the foot,
     which carries the hips over a foot planted on a higher stair while the knee is still bent."""
@@ -111,6 +115,11 @@ about 9 cm higher than the walk lands it, and its swing foot stays about 11 cm h
 it passes the other. ``STAIRS_UP_GAIT`` with ``hip_swing_deg`` 10 steps one tread too (0.27 m) but lands
 the foot barely higher than the walk (about 1 cm): a step for low stairs."""
 
+STAIRS_DOWN_TREAD_GAIT: Tuple[Tuple[str, float], ...] = (("hip_swing_deg", 10.0), ("descent_knee_deg", 80.0))
+"""A stairs-down mode of one tread a step, sized for 15 cm stairs of 30 cm tread: the trailing leg bends 80
+degrees at the knee (40 at the hip) as the other foot lands. On the walk's final reference ``reference_step``
+puts the landing foot 0.28 m ahead of the other and about 16 cm lower than the walk lands it."""
+
 STAIR_ASCENT: Tuple[Tuple[float, float, float, float], ...] = (
     # (stride phase, hip, knee flexion, ankle dorsiflexion), degrees; phase 0 = the foot lands on the next stair
     (0.0, 58.0, 60.0, 5.0), (0.1, 50.0, 48.0, 12.0), (0.2, 38.0, 30.0, 15.0), (0.3, 25.0, 15.0, 12.0),
@@ -156,6 +165,9 @@ LANDING_CENTRE, LANDING_WIDTH = -0.02, 0.1
 
 CLOCK_MIN_RATE = 0.25
 """The slowest a waiting gait clock runs (``GaitConfig.clock_wait_mps``), as a share of ``clock_hz``."""
+DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH = 0.47, 0.08
+"""Where (stride phase; the other foot lands at 0.5) and how wide the descent's stance knee flexion
+(``GaitConfig.descent_knee_deg``) is."""
 STANCE_ANKLE_CENTRE, STANCE_ANKLE_WIDTH = 0.1, 0.1
 """Where (stride phase) and how wide the stance's extra dorsiflexion (``GaitConfig.stance_ankle_deg``) is."""
 
@@ -170,11 +182,13 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
     """(hip, knee, ankle) joint angles (rad) of one leg at stride phase ``p`` (0 = heel strike)."""
     p = p % 1.0
     hip = math.radians(7.5 + gait.hip_swing_deg * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
-                       + gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH))
+                       + gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH)
+                       + 0.5 * gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
     swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
     knee = -math.radians(15.0 * _bump(p, 0.15, 0.07)
                          + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0
-                         + gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH))
+                         + gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH)
+                         + gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
     if gait.stance_ankle_deg:

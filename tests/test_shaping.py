@@ -233,3 +233,29 @@ def test_reference_step_sizes_the_stairs_modes_against_the_walk():
     assert low.passing_clearance_m - walk.passing_clearance_m < 0.02
     for fields in (STAIRS_UP_GAIT, STAIRS_UP_TREAD_GAIT):  # both are modes ActivityConfig.gaits accepts
         ActivityConfig(activity="stairs_up", gaits=(("stairs_up", fields),))
+
+
+def test_the_stairs_down_mode_lowers_a_one_tread_step_by_about_a_stair():
+    """The descent mode bends the trailing leg as the other foot lands: a 30 cm step landing about 15 cm lower."""
+    import dataclasses
+
+    from exo2d.activity import ActivityConfig
+    from exo2d.body import BodyConfig
+    from exo2d.presets import get_preset
+    from exo2d.shaping import STAIRS_DOWN_TREAD_GAIT, reference_leg, reference_step
+
+    body = BodyConfig()
+    base = GaitConfig(**get_preset("har-walk").env["gait"])
+    walk = reference_step(base, body)
+    down_gait = dataclasses.replace(base, **dict(STAIRS_DOWN_TREAD_GAIT))
+    down = reference_step(down_gait, body)
+    assert down.length_m == pytest.approx(0.28, abs=0.02)
+    assert 0.13 < walk.landing_height_m - down.landing_height_m < 0.19
+    # the trailing leg at the other's landing (phase 0.5): knee bent about 80 degrees more, hip about 40
+    hip, knee, _ = reference_leg(0.5, down_gait)
+    walk_hip, walk_knee, _ = reference_leg(0.5, dataclasses.replace(down_gait, descent_knee_deg=0.0))
+    assert math.degrees(walk_knee - knee) == pytest.approx(80 * 0.93, abs=2)
+    assert math.degrees(hip - walk_hip) == pytest.approx(40 * 0.93, abs=1)
+    assert reference_leg(0.0, down_gait) == pytest.approx(reference_leg(0.0, dataclasses.replace(
+        down_gait, descent_knee_deg=0.0)), abs=1e-3)  # the landing leg itself is the walk's
+    ActivityConfig(activity="stairs_down", gaits=(("stairs_down", STAIRS_DOWN_TREAD_GAIT),))
