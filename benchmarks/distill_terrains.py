@@ -1,0 +1,80 @@
+"""One har-rl for every terrain, distilled from an expert per activity (``exo2d.distill``), then measured.
+
+    python benchmarks/distill_terrains.py --walk RUN --stairs-up RUN --stairs-down RUN --slope RUN
+        --out DIR [--iterations 6] [--steps 60000] [--epochs 20] [--seed 0]
+        [--rise-range 0.12,0.18] [--slope-range 10] [--episodes 30]
+
+The student's env is the walk expert's with every activity in the draw (one a episode), the stairs-up and
+stairs-down experts' gait modes for their labels, stairs of 30 cm tread drawn from ``--rise-range`` each
+episode and slopes from -``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk
+expert. It prints the distillation's iterations and its wall time, then measures the student on each row of
+``exo2d compare`` (15 cm stairs of 30 cm tread, 10 degree slopes, flat ground), ``--episodes`` episodes of 10 s
+from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does. The training reference's
+distillation rows were made with it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from exo2d.compare import CompareConfig, _episode_metrics, _run, policy_controller
+from exo2d.distill import DistillConfig, distill
+from exo2d.policies import load_policy
+from exo2d.presets import env_config_from_dict
+
+ROWS = ("stairs_up", "stairs_down", "slope", "slope_down", "walk")
+
+
+def student_env(experts: dict, rise_range: tuple, slope_range: float):
+    """The walk expert's env with every activity, the experts' modes and the terrain ranges."""
+    values = json.loads(json.dumps(load_policy(experts["walk"]).info["env"]))
+    modes = []
+    for label in ("stairs_up", "stairs_down"):
+        theirs = load_policy(experts[label]).info["env"]["activity"].get("gaits", [])
+        modes += [entry for entry in theirs if entry[0] == label]
+    values["activity"].update(activity="random", choices=["walk", "stairs_up", "stairs_down", "slope"],
+                              period_s=0.0, gaits=modes)
+    values["terrain"].update(step_run_m=0.3, step_rise_range_m=list(rise_range), step_rise_increment_m=None,
+                             slope_deg=slope_range, slope_range_deg=[-slope_range, slope_range])
+    return env_config_from_dict(values)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for name in ("walk", "stairs-up", "stairs-down", "slope"):
+        parser.add_argument(f"--{name}", required=True, metavar="RUN", help=f"the {name} expert's training folder")
+    parser.add_argument("--out", required=True, help="the student's training folder")
+    parser.add_argument("--iterations", type=int, default=6)
+    parser.add_argument("--steps", type=int, default=60_000, help="env steps per iteration")
+    parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rise-range", default="0.12,0.18", help="stair heights of the student's env (m)")
+    parser.add_argument("--slope-range", type=float, default=10.0, help="slopes of the student's env (+- degrees)")
+    parser.add_argument("--episodes", type=int, default=30)
+    args = parser.parse_args()
+    experts = {"walk": args.walk, "stairs_up": args.stairs_up, "stairs_down": args.stairs_down, "slope": args.slope}
+    rise = tuple(float(x) for x in args.rise_range.split(","))
+    config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
+                           seed=args.seed)
+    started = time.perf_counter()
+    result = distill(experts, student_env(experts, rise, args.slope_range), Path(args.out), config=config,
+                     progress=lambda line: print(line, flush=True))
+    print(f"distilled in {(time.perf_counter() - started) / 60:.1f} min into {result.folder}"
+          + (" (interrupted)" if result.interrupted else ""), flush=True)
+    controller = policy_controller(args.out, load_policy(args.out))
+    compare = CompareConfig(stair_rise_m=0.15, stair_run_m=0.30)
+    for row in ROWS:
+        runs = [_episode_metrics(_run(controller, row, 10.0, compare.seed + k, compare)[0])
+                for k in range(args.episodes)]
+        print(f"{row}: falls {np.mean([r['fell'] for r in runs]):.0%} of {args.episodes}, speed "
+              f"{np.mean([r['speed_mps'] for r in runs]):.2f} m/s (spread {np.std([r['speed_mps'] for r in runs]):.2f})"
+              f", distance {np.mean([r['distance_m'] for r in runs]):.2f} m", flush=True)
+
+
+if __name__ == "__main__":
+    main()

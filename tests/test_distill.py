@@ -1,0 +1,122 @@
+"""Distillation with real components: a real PPO start policy, the bundled expert, real Pymunk rollouts, real files."""
+
+import dataclasses
+import json
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+import torch
+
+from exo2d.distill import DistillConfig, distill
+from exo2d.env import Exo2DEnv
+from exo2d.errors import Exo2DError
+from exo2d.policies import load_policy
+from exo2d.presets import PPOConfig, Preset, env_config_from_dict, get_preset
+from exo2d.train import train
+
+pytestmark = pytest.mark.slow  # each test trains PPO or runs a distillation
+
+
+@pytest.fixture(scope="module")
+def setting(tmp_path_factory):
+    """The bundled har-walk as the expert of every activity, its env, and a barely trained start policy."""
+    expert = load_policy("har-walk")
+    env_config = env_config_from_dict(expert.info["env"])
+    start = tmp_path_factory.mktemp("start") / "run"
+    preset = Preset(name="har-walk", description="a start that has not learned to walk", env=expert.info["env"],
+                    ppo=PPOConfig(n_envs=2, n_steps=256, batch_size=256, n_epochs=1), total_timesteps=512,
+                    checkpoints=1, changes=get_preset("har-walk").changes)
+    train(preset, start, steps=512, seed=0, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    experts = {name: "har-walk" for name in env_config.activity.choices}
+    return expert, env_config, start, experts
+
+
+def _mean(policy, observations):
+    with torch.no_grad():
+        return policy.model.policy.get_distribution(torch.as_tensor(
+            policy.normalizer.normalize_obs(observations))).distribution.mean.numpy()
+
+
+def _observations(env_config, seed, steps=300):
+    """Observations of the expert walking (not the data the student was fitted on)."""
+    expert = load_policy("har-walk")
+    env = Exo2DEnv(config=env_config.for_evaluation())
+    obs, _ = env.reset(seed=seed)
+    seen = []
+    for _ in range(steps):
+        seen.append(np.asarray(obs, dtype=np.float32))
+        obs, _, terminated, truncated, _ = env.step(expert(obs))
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return np.asarray(seen)
+
+
+def test_the_student_learns_to_act_as_its_expert_and_is_written_as_a_training_folder(setting, tmp_path):
+    expert, env_config, start, experts = setting
+    lines = []
+    config = DistillConfig(iterations=2, steps_per_iteration=600, epochs=40, batch_size=128, learning_rate=1e-3, seed=3)
+    result = distill(experts, env_config, tmp_path / "student", start_from=start, config=config,
+                     progress=lines.append)
+    assert not result.interrupted and [r["acting"] for r in result.iterations] == ["experts", "student"]
+    assert len(lines) == 2 and "1/2" in lines[0] and "loss" in lines[1]
+    assert result.iterations[1]["samples"] == 1200
+    student = load_policy(tmp_path / "student")  # what evaluate, compare and render read
+    before = load_policy(start)
+    held_out = _observations(env_config, seed=12345)
+    wanted = np.clip(_mean(expert, held_out), -1, 1)
+    error_before = float(np.mean((np.clip(_mean(before, held_out), -1, 1) - wanted) ** 2))
+    error_after = float(np.mean((np.clip(_mean(student, held_out), -1, 1) - wanted) ** 2))
+    assert error_after < 0.3 * error_before, (error_before, error_after)
+    info = json.loads((tmp_path / "student" / "preset.json").read_text())
+    assert info["distillation"]["experts"] == experts and info["distillation"]["config"]["seed"] == 3
+    assert info["env"] == json.loads((tmp_path / "student" / "preset.json").read_text())["env"]
+    assert env_config_from_dict(info["env"]) == env_config
+    # the same seed, the same student
+    again = distill(experts, env_config, tmp_path / "again", start_from=start, config=config)
+    assert again.iterations[1]["loss"] == result.iterations[1]["loss"]
+    same = load_policy(tmp_path / "again").model.policy.state_dict()
+    for name, value in student.model.policy.state_dict().items():
+        assert torch.equal(value, same[name]), name
+
+
+def test_sigterm_stops_it_and_writes_the_student_so_far(setting, tmp_path):
+    _, env_config, start, experts = setting
+    timer = threading.Timer(4.0, os.kill, (os.getpid(), signal.SIGTERM))
+    timer.start()
+    try:
+        result = distill(experts, env_config, tmp_path / "student", start_from=start,
+                         config=DistillConfig(iterations=1000, steps_per_iteration=300, epochs=1))
+    finally:
+        timer.cancel()
+    assert result.interrupted and 0 < len(result.iterations) < 1000
+    info = json.loads((tmp_path / "student" / "preset.json").read_text())
+    assert info["distillation"]["interrupted"] is True
+    load_policy(tmp_path / "student")
+    # and it goes on from there
+    more = distill(experts, env_config, tmp_path / "more", start_from=tmp_path / "student",
+                   config=DistillConfig(iterations=1, steps_per_iteration=100, epochs=1))
+    assert not more.interrupted
+
+
+def test_it_refuses_experts_that_do_not_fit_the_students_env_before_any_work(setting, tmp_path):
+    _, env_config, start, experts = setting
+    out = tmp_path / "student"
+    with pytest.raises(Exo2DError, match="asks for stairs_down, and there is no expert"):
+        distill({k: v for k, v in experts.items() if k != "stairs_down"}, env_config, out, start_from=start)
+    with pytest.raises(Exo2DError, match="no activity 'stairs'"):
+        distill({**experts, "stairs": "har-walk"}, env_config, out, start_from=start)
+    with pytest.raises(Exo2DError, match="another observation layout|observation entries"):
+        distill({**experts, "slope": "terrains"}, env_config, out, start_from=start)  # no activity one-hot
+    moded = dataclasses.replace(env_config, activity=dataclasses.replace(
+        env_config.activity, gaits=(("stairs_up", (("hip_swing_deg", 10.0),)),)))
+    with pytest.raises(Exo2DError, match="stairs_up expert .* another stairs_up mode"):
+        distill(experts, moded, out, start_from=start)
+    stronger = dataclasses.replace(env_config, body=dataclasses.replace(env_config.body, max_ankle_torque=99.0))
+    with pytest.raises(Exo2DError, match="another body"):
+        distill(experts, stronger, out, start_from=start)
+    with pytest.raises(Exo2DError, match="steps_per_iteration"):
+        DistillConfig(steps_per_iteration=0)
+    assert not out.exists()  # nothing was written
