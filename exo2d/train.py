@@ -402,6 +402,9 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         if body is not None:
             raise Exo2DError("a resumed run keeps the body it was trained with: leave out the body (--height, --mass)")
         info = json.loads((folder / PRESET_FILE).read_text())
+        if "distillation" in info:  # exo2d.distill wrote it: no PPO run to continue
+            raise Exo2DError(f"{folder} holds a distilled policy, not a PPO run to resume: fine-tune it with "
+                             f"--init-from {folder} and another --out")
         if info["preset"] != preset.name:
             raise Exo2DError(f"{folder} was trained with preset {info['preset']!r}, not {preset.name!r}")
         if seed is not None and seed != info["seed"]:

@@ -74,6 +74,8 @@ def test_the_student_learns_to_act_as_its_expert_and_is_written_as_a_training_fo
     assert info["distillation"]["experts"] == experts and info["distillation"]["config"]["seed"] == 3
     assert info["env"] == json.loads((tmp_path / "student" / "preset.json").read_text())["env"]
     assert env_config_from_dict(info["env"]) == env_config
+    with pytest.raises(Exo2DError, match="distilled policy, not a PPO run to resume"):
+        train("har-walk", tmp_path / "student", steps=1024, resume=True, progress_bar=False)
     # the same seed, the same student
     again = distill(experts, env_config, tmp_path / "again", start_from=start, config=config)
     assert again.iterations[1]["loss"] == result.iterations[1]["loss"]
