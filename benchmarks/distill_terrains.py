@@ -4,9 +4,9 @@
         --out DIR [--iterations 6] [--steps 60000] [--epochs 20] [--seed 0]
         [--rise-range 0.12,0.18] [--slope-range 10] [--episodes 30]
 
-The student's env is the walk expert's with every activity in the draw (one a episode), the stairs-up and
-stairs-down experts' gait modes for their labels, stairs of 30 cm tread drawn from ``--rise-range`` each
-episode and slopes from -``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk
+The student's env is ``exo2d.distill.mixed_env``: the walk expert's with every activity in the draw (one an
+episode), the stairs-up and stairs-down experts' gait modes for their labels, stairs of 30 cm tread drawn from
+``--rise-range`` each episode and slopes from -``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk
 expert. It prints the distillation's iterations and its wall time, then measures the student on each row of
 ``exo2d compare`` (15 cm stairs of 30 cm tread, 10 degree slopes, flat ground), ``--episodes`` episodes of 10 s
 from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does. The training reference's
@@ -16,32 +16,16 @@ distillation rows were made with it.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
 from exo2d.compare import CompareConfig, _episode_metrics, _run, policy_controller
-from exo2d.distill import DistillConfig, distill
+from exo2d.distill import DistillConfig, distill, mixed_env
 from exo2d.policies import load_policy
-from exo2d.presets import env_config_from_dict
 
 ROWS = ("stairs_up", "stairs_down", "slope", "slope_down", "walk")
-
-
-def student_env(experts: dict, rise_range: tuple, slope_range: float):
-    """The walk expert's env with every activity, the experts' modes and the terrain ranges."""
-    values = json.loads(json.dumps(load_policy(experts["walk"]).info["env"]))
-    modes = []
-    for label in ("stairs_up", "stairs_down"):
-        theirs = load_policy(experts[label]).info["env"]["activity"].get("gaits", [])
-        modes += [entry for entry in theirs if entry[0] == label]
-    values["activity"].update(activity="random", choices=["walk", "stairs_up", "stairs_down", "slope"],
-                              period_s=0.0, gaits=modes)
-    values["terrain"].update(step_run_m=0.3, step_rise_range_m=list(rise_range), step_rise_increment_m=None,
-                             slope_deg=slope_range, slope_range_deg=[-slope_range, slope_range])
-    return env_config_from_dict(values)
 
 
 def main() -> None:
@@ -62,7 +46,7 @@ def main() -> None:
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed)
     started = time.perf_counter()
-    result = distill(experts, student_env(experts, rise, args.slope_range), Path(args.out), config=config,
+    result = distill(experts, mixed_env(experts, rise, slope_deg=args.slope_range), Path(args.out), config=config,
                      progress=lambda line: print(line, flush=True))
     print(f"distilled in {(time.perf_counter() - started) / 60:.1f} min into {result.folder}"
           + (" (interrupted)" if result.interrupted else ""), flush=True)

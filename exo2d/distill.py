@@ -176,6 +176,30 @@ def _write_student(folder: Path, start: Any, policy: Any, env_config: Any, recor
     write_text(folder / PRESET_FILE, json.dumps(info, indent=2))
 
 
+def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.12, 0.18), run_m: float = 0.3,
+              slope_deg: float = 10.0) -> Any:
+    """A student's env for ``experts`` (walk, stairs_up, stairs_down, slope): the walk expert's env with every
+    activity in the draw (one an episode), each stairs expert's mode for its label, stairs of ``run_m`` tread
+    drawn from ``rise_range_m`` each episode, and slopes from -``slope_deg`` to +``slope_deg``."""
+    from .policies import load_policy
+    from .presets import env_config_from_dict
+
+    names = ("walk", "stairs_up", "stairs_down", "slope")
+    missing = [name for name in names if name not in experts]
+    if missing:
+        raise Exo2DError(f"mixed_env: no expert for {missing[0]} (it needs {', '.join(names)})")
+    values = json.loads(json.dumps(load_policy(experts["walk"]).info["env"]))
+    modes = []
+    for label in ("stairs_up", "stairs_down"):
+        theirs = load_policy(experts[label]).info["env"].get("activity", {}).get("gaits", [])
+        modes += [entry for entry in theirs if entry[0] == label]
+    values["activity"].update(activity="random", in_observation=True, choices=list(names), period_s=0.0,
+                              gaits=modes)
+    values["terrain"].update(step_run_m=run_m, step_rise_range_m=list(rise_range_m), step_rise_increment_m=None,
+                             slope_deg=slope_deg, slope_range_deg=[-slope_deg, slope_deg])
+    return env_config_from_dict(values)
+
+
 def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union[str, Path],
             start_from: Optional[Union[str, Path]] = None, config: DistillConfig = DistillConfig(),
             progress: Optional[Callable[[str], None]] = None) -> DistillResult:

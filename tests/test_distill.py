@@ -122,3 +122,19 @@ def test_it_refuses_experts_that_do_not_fit_the_students_env_before_any_work(set
     with pytest.raises(Exo2DError, match="steps_per_iteration"):
         DistillConfig(steps_per_iteration=0)
     assert not out.exists()  # nothing was written
+
+
+def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terrain_ranges(tmp_path):
+    from exo2d.distill import mixed_env
+
+    experts = {"walk": "har-walk", "stairs_up": "har-walk", "stairs_down": "har-walk", "slope": "har-walk"}
+    env_config = mixed_env(experts, rise_range_m=(0.13, 0.17), slope_deg=8.0)
+    walk = env_config_from_dict(load_policy("har-walk").info["env"])
+    assert env_config.activity.choices == ("walk", "stairs_up", "stairs_down", "slope")
+    assert env_config.activity.period_s == 0.0 and env_config.activity.gaits == walk.activity.gaits
+    terrain = env_config.terrain
+    assert (terrain.step_rise_range_m, terrain.step_rise_increment_m, terrain.step_run_m) == ((0.13, 0.17), None, 0.3)
+    assert terrain.slope_range_deg == (-8.0, 8.0)
+    assert dataclasses.replace(env_config, activity=walk.activity, terrain=walk.terrain) == walk  # the rest: walk's
+    with pytest.raises(Exo2DError, match="no expert for slope"):
+        mixed_env({k: v for k, v in experts.items() if k != "slope"})
