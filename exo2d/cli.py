@@ -140,6 +140,26 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if result.interrupted else 0
 
 
+def _cmd_distill(args: argparse.Namespace) -> int:
+    from .distill import DistillConfig, distill, mixed_env
+
+    experts = {"walk": args.walk, "stairs_up": args.stairs_up, "stairs_down": args.stairs_down, "slope": args.slope}
+    try:
+        low, high = (float(x) for x in args.rise_range.split(","))
+    except ValueError:
+        raise Exo2DError(f"--rise-range: expected LOW,HIGH in m (e.g. 0.12,0.18), got {args.rise_range!r}") from None
+    config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
+                           seed=args.seed)
+    env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg)
+    print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
+          "(Ctrl-C writes the student so far)")
+    result = distill(experts, env_config, args.out, start_from=args.start_from, config=config,
+                     progress=lambda line: print("  " + line, flush=True))
+    state = "interrupted after" if result.interrupted else "distilled in"
+    print(f"{state} {len(result.iterations)} iterations; wrote {args.out}/policy.zip, normalize.json and preset.json")
+    return 130 if result.interrupted else 0
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     import json
 
@@ -378,6 +398,28 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--mass", type=_positive_float, metavar="KG",
                        help="train for a person this heavy (kg; the default is 65 kg): segment masses scale")
     train.set_defaults(func=_cmd_train)
+
+    distill = sub.add_parser("distill", help="one policy, told the label, from an expert policy per activity",
+                             description="Fit one student policy to an expert per activity (exo2d.distill: DAgger) "
+                                         "in an env of every activity, the stairs experts' modes and ranges of "
+                                         "stairs and slopes; Ctrl-C writes the student so far.")
+    for name in ("walk", "stairs-up", "stairs-down", "slope"):
+        distill.add_argument(f"--{name}", required=True, metavar="MODEL", help=f"the {name} expert (a training "
+                                                                                 "folder or bundled policy)")
+    distill.add_argument("--out", required=True, metavar="DIR", help="the student's training folder")
+    distill.add_argument("--start-from", metavar="MODEL", help="the student's first weights (default: the walk "
+                                                               "expert; DIR itself goes on from there)")
+    distill.add_argument("--iterations", type=_positive_int, default=6, help="DAgger iterations (default: 6)")
+    distill.add_argument("--steps", type=_positive_int, default=60_000, help="env steps per iteration "
+                                                                             "(default: 60000)")
+    distill.add_argument("--epochs", type=_positive_int, default=20, help="passes over the data per iteration "
+                                                                          "(default: 20)")
+    distill.add_argument("--seed", type=_seed, default=0, help="seed (default: 0)")
+    distill.add_argument("--rise-range", default="0.12,0.18", metavar="LOW,HIGH",
+                         help="stair heights drawn each episode (m; default: 0.12,0.18)")
+    distill.add_argument("--slope-deg", type=_positive_float, default=10.0,
+                         help="slopes drawn from -this to +this (degrees; default: 10)")
+    distill.set_defaults(func=_cmd_distill)
 
     evaluate = sub.add_parser("evaluate", help="measure a policy's gait", description=trust)
     evaluate.add_argument("model", metavar="MODEL", help=model_help.replace(", or random / zero", ""))

@@ -231,6 +231,9 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
         start_from = experts["walk"] if "walk" in experts else next(iter(experts.values()))
     start = load_policy(start_from, env_config=env_config)
     folder = check_folder(out)
+    if (folder / "policy.zip").exists() and folder.resolve() != start.folder.resolve():
+        raise Exo2DError(f"{folder} already holds a policy: choose another out, or go on from it "
+                         f"with start_from={str(folder)!r}")
     if start.normalizer is None:
         raise Exo2DError(f"distill: {start.folder} has no observation statistics to start the student from")
     student = start.model.policy

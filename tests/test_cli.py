@@ -234,3 +234,23 @@ def test_render_on_a_comparison_row_draws_a_trained_policy_there(tmp_path):
         "exo2d: error: --on needs a trained policy (a training folder or one of walk, case-report, har-walk, "
         "terrains), got 'zero'"]
     assert not (tmp_path / "x.gif").exists()
+
+
+@pytest.mark.slow  # a real (tiny) distillation
+def test_distill_writes_a_student_and_refuses_bad_input_in_one_line(tmp_path):
+    experts = ["--walk", "har-walk", "--stairs-up", "har-walk", "--stairs-down", "har-walk"]
+    out = tmp_path / "student"
+    result = run("distill", *experts, "--slope", "terrains", "--out", str(out), "--steps", "100")
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "observation entries" in result.stderr
+    result = run("distill", *experts, "--slope", "har-walk", "--out", str(out), "--rise-range", "0.1")
+    assert result.returncode == 2 and "--rise-range" in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists()
+    result = run("distill", *experts, "--slope", "har-walk", "--out", str(out), "--iterations", "2", "--steps", "150",
+                 "--epochs", "1")
+    assert result.returncode == 0, result.stderr
+    assert "iteration 2/2" in result.stdout and (out / "policy.zip").is_file()
+    assert json.loads((out / "preset.json").read_text())["distillation"]["config"]["steps_per_iteration"] == 150
+    again = run("distill", *experts, "--slope", "har-walk", "--out", str(out), "--steps", "100")
+    assert again.returncode == 2 and "already holds a policy" in again.stderr
+    result = run("evaluate", str(out), "--seconds", "1")
+    assert result.returncode == 0, result.stderr
