@@ -32,17 +32,15 @@ import dataclasses
 import io
 import json
 import shutil
-import signal
-import threading
 import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Callable, Dict, Iterator, List, Mapping, Optional, Union
-import contextlib
+from typing import Annotated, Any, Callable, Dict, List, Mapping, Optional, Union
 
 import numpy as np
 
+from . import interrupt
 from .activity import ACTIVITIES
 from .checks import Count, Number, Positive, validate
 from .errors import Exo2DError
@@ -89,30 +87,6 @@ class DistillResult:
     """Per iteration: steps, episodes, falls (of the policy acting), samples, loss (the fit's last epoch), seconds."""
     interrupted: bool
     """Stopped early by Ctrl-C or SIGTERM (the student as its last fit left it was written)."""
-
-
-class _Stop:
-    """The first Ctrl-C or SIGTERM asks the loop to stop at its next step; a second one raises at once."""
-
-    def __init__(self) -> None:
-        self.requested = False
-
-    def __call__(self, signum: int, frame: Any) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = True
-
-    @contextlib.contextmanager
-    def installed(self) -> Iterator["_Stop"]:
-        if threading.current_thread() is not threading.main_thread():
-            yield self
-            return
-        previous = {signum: signal.signal(signum, self) for signum in (signal.SIGINT, signal.SIGTERM)}
-        try:
-            yield self
-        finally:
-            for signum, handler in previous.items():
-                signal.signal(signum, handler)
 
 
 def _activities(env_config: Any) -> List[str]:
@@ -248,8 +222,7 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
     observations: List[np.ndarray] = []
     targets: List[np.ndarray] = []
     log: List[Dict[str, float]] = []
-    stop = _Stop()
-    with stop.installed():
+    with interrupt.stop_on_signal() as stop:
         obs, info = env.reset(seed=config.seed)
         for iteration in range(config.iterations):
             started, episodes, falls = time.perf_counter(), 0, 0

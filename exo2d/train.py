@@ -24,8 +24,6 @@ import gc
 import json
 import math
 import os
-import signal
-import threading
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -38,6 +36,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
+from . import interrupt
 from .body import BodyConfig
 from .env import EnvConfig, Exo2DEnv, memory_source, observation_names
 from .errors import Exo2DError
@@ -155,8 +154,8 @@ class TrainingCallback(BaseCallback):
         self.seed, self.gif_seconds, self.wall_before = seed, gif_seconds, wall_before
         self.schedule, self.start_gait = schedule, start_gait
         self.checkpoints: List[Dict[str, Any]] = []
-        self.stop_requested = False
-        """Set by Ctrl-C (see ``_ctrl_c_stops``): training ends at the next step."""
+        self.stop = interrupt.StopRequest()
+        """Set by Ctrl-C or SIGTERM (``interrupt.stop_on_signal``): training ends at the next step."""
 
     def _on_training_start(self) -> None:
         self.started = self.last_time = time.perf_counter()
@@ -175,7 +174,7 @@ class TrainingCallback(BaseCallback):
                 self.preset_info["env"]["gait"] = asdict(gait)  # saved with the model trained on it from now on
 
     def _on_step(self) -> bool:
-        return not self.stop_requested
+        return not self.stop.requested
 
     def _on_rollout_end(self) -> None:
         episodes = list(self.model.ep_info_buffer)  # the last 100 episodes (VecMonitor)
@@ -470,12 +469,13 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         interrupted = False
         started = time.perf_counter()
         try:
-            with _ctrl_c_stops(callback), _collector_spares_what_exists():
+            # SIGTERM (a `kill`, a job's time limit) is handled as Ctrl-C is: save, then exit.
+            with interrupt.stop_on_signal(callback.stop), _collector_spares_what_exists():
                 model.learn(total_timesteps=total - done_before, callback=callback, progress_bar=progress_bar,
                             reset_num_timesteps=not resume)
         except KeyboardInterrupt:
             interrupted = True
-        interrupted = interrupted or callback.stop_requested
+        interrupted = interrupted or callback.stop.requested
         wall = time.perf_counter() - started
         _save_model(model, vec, folder)
         _write_json(folder / PRESET_FILE, preset_info)  # with the reference gait the run ended with
@@ -508,33 +508,6 @@ def _collector_spares_what_exists():
         yield
     finally:
         gc.unfreeze()
-
-
-@contextlib.contextmanager
-def _ctrl_c_stops(callback: TrainingCallback):
-    """While training, the first Ctrl-C (or SIGTERM) asks ``callback`` to stop at the next step; a second one
-    interrupts.
-
-    A KeyboardInterrupt raised wherever the signal lands can be lost: Pymunk
-    runs Python callbacks from C (the contact readout), and an exception there
-    is printed and dropped. A flag checked every step cannot be.
-    """
-    if threading.current_thread() is not threading.main_thread():  # signal handlers live in the main thread
-        yield
-        return
-
-    def ask_to_stop(signum: int, frame: Any) -> None:
-        if callback.stop_requested:
-            raise KeyboardInterrupt
-        callback.stop_requested = True
-
-    # SIGTERM (a `kill`, a job's time limit) is handled as Ctrl-C is: save, then exit.
-    previous = {signum: signal.signal(signum, ask_to_stop) for signum in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
 
 
 def _last_wall(folder: Path) -> float:
