@@ -203,7 +203,7 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
         check_expert(label, expert, env_config)
     if start_from is None:
         start_from = experts["walk"] if "walk" in experts else next(iter(experts.values()))
-    start = load_policy(start_from, env_config=env_config)
+    start = load_policy(start_from, env_config=env_config)  # a copy of its own: the student is fitted in place
     folder = check_folder(out)
     if (folder / "policy.zip").exists() and folder.resolve() != start.folder.resolve():
         raise Exo2DError(f"{folder} already holds a policy: choose another out, or go on from it "
@@ -247,7 +247,10 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
             data_x = torch.as_tensor(np.asarray(observations))
             data_y = torch.as_tensor(np.asarray(targets))
             student.set_training_mode(True)
+            total = 0.0
             for _ in range(config.epochs):
+                if stop.requested:  # a fit takes up to a minute or two: stop within it, the student as it is
+                    break
                 total = 0.0
                 order = torch.randperm(len(data_x), generator=generator)
                 for begin in range(0, len(order), config.batch_size):
