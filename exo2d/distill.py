@@ -155,17 +155,23 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     """A student's env for ``experts`` (walk, stairs_up, stairs_down, slope): the walk expert's env with every
     activity in the draw (one an episode), each stairs expert's mode for its label, stairs of ``run_m`` tread
     drawn from ``rise_range_m`` each episode, and slopes from -``slope_deg`` to +``slope_deg``."""
-    from .policies import load_policy
+    from .policies import PRESET_FILE, resolve
     from .presets import env_config_from_dict
+
+    def trained_env(source: Union[str, Path]) -> Dict[str, Any]:  # its preset.json only: no weights loaded
+        try:
+            return json.loads((resolve(source) / PRESET_FILE).read_text())["env"]
+        except (OSError, ValueError, KeyError) as exc:
+            raise Exo2DError(f"mixed_env: {source}: no readable {PRESET_FILE} with its env ({exc})") from None
 
     names = ("walk", "stairs_up", "stairs_down", "slope")
     missing = [name for name in names if name not in experts]
     if missing:
         raise Exo2DError(f"mixed_env: no expert for {missing[0]} (it needs {', '.join(names)})")
-    values = json.loads(json.dumps(load_policy(experts["walk"]).info["env"]))
+    values = trained_env(experts["walk"])
     modes = []
     for label in ("stairs_up", "stairs_down"):
-        theirs = load_policy(experts[label]).info["env"].get("activity", {}).get("gaits", [])
+        theirs = trained_env(experts[label]).get("activity", {}).get("gaits", [])
         modes += [entry for entry in theirs if entry[0] == label]
     values["activity"].update(activity="random", in_observation=True, choices=list(names), period_s=0.0,
                               gaits=modes)
