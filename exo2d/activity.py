@@ -65,9 +65,15 @@ class Emphasis:
     """Multiplies the stability term of the HAR reward (w3 * S_stability)."""
     speed_cap_mps: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="m/s")] = None
     """Forward speed above this earns no more reward, in R_forward and in the HAR reward's w1 * v (m/s); None: no cap."""
+    over_cap_cost: NonNegative = 0.0
+    """Each m/s above ``speed_cap_mps`` costs this many times what a m/s below it earns, in the same terms (1: they
+    peak at the cap, so going faster than it is as bad as going slower); 0: it only earns no more."""
 
     def __post_init__(self) -> None:
         validate(self)
+        if self.over_cap_cost > 0 and self.speed_cap_mps is None:
+            raise Exo2DError(f"Emphasis.over_cap_cost ({self.over_cap_cost!r}) is a cost of speed above "
+                             "speed_cap_mps: set that cap too")
 
 
 def _default_emphasis() -> Tuple[Tuple[str, Emphasis], ...]:

@@ -663,7 +663,7 @@ class Exo2DEnv(gym.Env):
             leg = self._points[scored]
             hip_l, hip_r = self._hip_points
             terms = reward_terms(leg[0], leg[1], leg[2], hip_prev_x, hip_l, hip_r, c.reward, self._control_dt,
-                                 emphasis.speed_cap_mps).as_dict()
+                                 emphasis.speed_cap_mps, emphasis.over_cap_cost).as_dict()
             terms["forward"] *= emphasis.speed
             if c.gait.imitation_weight > 0:
                 reference = self._reference_pose(self._time)
@@ -673,7 +673,8 @@ class Exo2DEnv(gym.Env):
         if c.reward_model != "case_report":
             m = self._measures
             terms.update(har_reward_terms(m["v_forward_mps"], m["metabolic_w_per_kg"], m["stability_cm"], c.har_reward,
-                                          emphasis.speed, emphasis.stability, emphasis.speed_cap_mps))
+                                          emphasis.speed, emphasis.stability, emphasis.speed_cap_mps,
+                                          emphasis.over_cap_cost))
         return terms
 
     def _emphasis(self):

@@ -100,10 +100,11 @@ def stability_margin_cm(zmp_x: float, base: Tuple[float, float], clip_cm: float 
 
 
 def r_speed(v_forward: float, config: HARRewardConfig = HARRewardConfig(), emphasis: float = 1.0,
-            cap_mps: Optional[float] = None) -> float:
-    """w1 * v_forward (times the activity's speed emphasis); with ``cap_mps``, w1 * min(v_forward, cap_mps)."""
+            cap_mps: Optional[float] = None, over_cap_cost: float = 0.0) -> float:
+    """w1 * v_forward (times the activity's speed emphasis); with ``cap_mps``,
+    w1 * (min(v_forward, cap_mps) - over_cap_cost * max(0, v_forward - cap_mps))."""
     if cap_mps is not None:
-        v_forward = min(v_forward, cap_mps)
+        v_forward = min(v_forward, cap_mps) - over_cap_cost * max(0.0, v_forward - cap_mps)
     return config.w_speed * emphasis * v_forward
 
 
@@ -119,10 +120,12 @@ def r_stability(s_stability_cm: float, config: HARRewardConfig = HARRewardConfig
 
 def har_reward_terms(v_forward: float, e_metabolic: float, s_stability_cm: float,
                      config: HARRewardConfig = HARRewardConfig(), speed_emphasis: float = 1.0,
-                     stability_emphasis: float = 1.0, speed_cap_mps: Optional[float] = None) -> Dict[str, float]:
-    """The three terms of eq. (10) by name (``HAR_TERM_NAMES``); their sum is R (``speed_cap_mps``: see ``r_speed``)."""
+                     stability_emphasis: float = 1.0, speed_cap_mps: Optional[float] = None,
+                     over_cap_cost: float = 0.0) -> Dict[str, float]:
+    """The three terms of eq. (10) by name (``HAR_TERM_NAMES``); their sum is R (``speed_cap_mps`` and
+    ``over_cap_cost``: see ``r_speed``)."""
     return {
-        "v_forward": r_speed(v_forward, config, speed_emphasis, speed_cap_mps),
+        "v_forward": r_speed(v_forward, config, speed_emphasis, speed_cap_mps, over_cap_cost),
         "metabolic": r_metabolic(e_metabolic, config),
         "stability": r_stability(s_stability_cm, config, stability_emphasis),
     }

@@ -148,18 +148,20 @@ def r_foot(f_y: float, h_y: float, config: RewardConfig = RewardConfig()) -> flo
 
 
 def r_forward(h_x_curr: float, h_x_prev: float, config: RewardConfig = RewardConfig(), dt: float = 1.0,
-              cap_mps: Optional[float] = None) -> float:
+              cap_mps: Optional[float] = None, over_cap_cost: float = 0.0) -> float:
     """R_forward = C_fwd * (h_x^curr - h_x^prev) if h_x^curr > h_x^prev, else 0.
 
     Variants beyond the paper: ``config.forward_signed`` keeps the sign of the
     motion (backwards costs), ``config.forward_per_second`` divides by the step's
     duration ``dt`` (s), so R_forward = C_fwd * hip speed. ``cap_mps`` (an
     activity's ``Emphasis.speed_cap_mps``): motion faster than this earns no more,
-    min(h_x^curr - h_x^prev, cap_mps * dt).
+    min(h_x^curr - h_x^prev, cap_mps * dt); ``over_cap_cost`` (``Emphasis.over_cap_cost``)
+    also takes that many times the motion beyond the cap away, so with 1 the term
+    peaks at the cap: min(dx, cap_mps * dt) - over_cap_cost * max(0, dx - cap_mps * dt).
     """
     dx = h_x_curr - h_x_prev
     if cap_mps is not None:
-        dx = min(dx, cap_mps * dt)
+        dx = min(dx, cap_mps * dt) - over_cap_cost * max(0.0, dx - cap_mps * dt)
     if config.forward_per_second:
         dx /= dt
     if config.forward_signed or dx > 0.0:
@@ -220,6 +222,7 @@ def reward_terms(
     config: RewardConfig = RewardConfig(),
     dt: float = 1.0,
     forward_cap_mps: Optional[float] = None,
+    over_cap_cost: float = 0.0,
 ) -> RewardTerms:
     """All six terms of eq. (3) for the moving leg's ``hip``, ``knee`` and ``foot``.
 
@@ -230,6 +233,7 @@ def reward_terms(
         config: the constants; the defaults are the paper's.
         dt: the step's duration (s), used with ``config.forward_per_second`` and ``forward_cap_mps``.
         forward_cap_mps: the hip speed above which R_forward earns no more (None: no cap; see ``r_forward``).
+        over_cap_cost: what each m/s above ``forward_cap_mps`` costs, as a multiple of what one below it earns.
     """
     h = (float(hip[0]), float(hip[1]))
     k = (float(knee[0]), float(knee[1]))
@@ -238,7 +242,7 @@ def reward_terms(
         hip=r_hip(h[1], config),
         knee=r_knee(k[1], config),
         foot=r_foot(f[1], h[1], config),
-        forward=r_forward(h[0], float(hip_prev_x), config, dt, forward_cap_mps),
+        forward=r_forward(h[0], float(hip_prev_x), config, dt, forward_cap_mps, over_cap_cost),
         posture=r_posture(h, k, f, config),
         inclination=r_inclination(
             (float(hip_left[0]), float(hip_left[1])), (float(hip_right[0]), float(hip_right[1])), config

@@ -178,6 +178,26 @@ def test_a_speed_cap_of_an_activity_caps_both_speed_terms():
     assert terms[True]["v_forward"] == pytest.approx(0.05)       # w1 * cap
 
 
+def test_an_over_cap_cost_of_an_activity_costs_in_both_speed_terms():
+    from exo2d.activity import Emphasis, _default_emphasis
+
+    terms = {}
+    for cost in (0.0, 1.0):
+        emphasis = tuple((name, Emphasis(e.speed, e.stability, 0.05, cost) if name == "walk" else e)
+                         for name, e in _default_emphasis())
+        env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", emphasis=emphasis),
+                                        reward_model="both", alternate_legs=False, action_mode="position",
+                                        reward=RewardConfig(forward_per_second=True, forward_signed=True)))
+        env.reset(seed=0)
+        for body in env.biped._bodies:
+            body.velocity = (1.0, 0.0)  # well above the cap
+        terms[cost] = env.step(np.zeros(6))[4]["reward_terms"]
+    assert terms[0.0]["forward"] == pytest.approx(20.0 * 0.05)
+    assert terms[1.0]["forward"] < 0.0 and terms[1.0]["v_forward"] < 0.0  # well above the cap costs
+    with pytest.raises(ValueError, match="over_cap_cost.*speed_cap_mps"):
+        Emphasis(over_cap_cost=1.0)
+
+
 def test_an_activity_policy_config_survives_json():
     config = get_preset("har-walk").env_config()
     again = env_config_from_dict(json.loads(json.dumps(env_config_to_dict(config))))

@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from exo2d.reward import (
@@ -79,6 +80,20 @@ def test_a_speed_cap_pays_no_more_above_it():
     assert r_forward(0.13, 0.10, cap_mps=0.02, dt=1.0) == pytest.approx(20.0 * 0.02)  # the paper's per-step form
     capped = reward_terms((0.1, 0.0), (0.1, -0.4), (0.05, -0.8), 0.08, *LEVEL_HIPS, per_second, dt, 0.3)
     assert capped.forward == pytest.approx(8.0 * 0.3)
+
+
+def test_an_over_cap_cost_makes_the_cap_the_best_speed():
+    per_second = RewardConfig(c_forward=8.0, forward_per_second=True, forward_signed=True)
+    dt = 1 / 30
+    # 0.6 m/s against a 0.3 m/s cap: 0.3 earned, 0.3 over at a cost of 1 (the term peaks at the cap) or 0.5.
+    assert r_forward(0.02, 0.0, per_second, dt, cap_mps=0.3, over_cap_cost=1.0) == pytest.approx(0.0)
+    assert r_forward(0.02, 0.0, per_second, dt, cap_mps=0.3, over_cap_cost=0.5) == pytest.approx(8.0 * 0.15)
+    assert r_forward(0.005, 0.0, per_second, dt, cap_mps=0.3, over_cap_cost=1.0) == pytest.approx(8.0 * 0.15)
+    speeds = np.linspace(0.0, 1.0, 101)
+    paid = [r_forward(v * dt, 0.0, per_second, dt, cap_mps=0.3, over_cap_cost=1.0) for v in speeds]
+    assert speeds[int(np.argmax(paid))] == pytest.approx(0.3)
+    terms = reward_terms((0.1, 0.0), (0.1, -0.4), (0.05, -0.8), 0.08, *LEVEL_HIPS, per_second, dt, 0.3, 2.0)
+    assert terms.forward == pytest.approx(8.0 * (0.3 - 2.0 * 0.3))
 
 
 @pytest.mark.parametrize(
