@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Annotated, Dict, Optional, Tuple
 
-from .checks import Names, NonNegative, Number, OneOf, Switch, validate
+from .checks import Interval, Names, NonNegative, Number, OneOf, Switch, validate
 from .errors import Exo2DError
 from .shaping import GaitConfig
 
@@ -115,6 +115,12 @@ class ActivityConfig:
     The label picks it (what the controller is told), not the true activity: a wrong label, a wrong mode."""
     mode_blend_s: NonNegative = 1.0
     """Seconds over which a newly selected mode's reference replaces the one in use (0: at once)."""
+    run_up_policy: Optional[str] = None
+    """Training: a walking policy (a bundled name or a training folder) that walks each episode in on flat ground
+    for ``run_up_s``, told "walk", before the episode's activity begins and the policy in training takes over, so
+    that it meets its terrain at walking speed (``exo2d.run_up.RunUp``); None: episodes start at rest."""
+    run_up_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.1, 60.0))] = (1.5, 4.0)
+    """(low, high) seconds of the run-up, drawn each episode."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -142,6 +148,9 @@ class ActivityConfig:
         if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
             raise Exo2DError("ActivityConfig.emphasis must give one Emphasis for each of "
                              f"{', '.join(ACTIVITIES)}, got {self.emphasis!r}")
+        if self.run_up_policy is not None and self.activity is None:
+            raise Exo2DError("ActivityConfig.run_up_policy walks an episode in before its activity: set "
+                             "ActivityConfig.activity too")
 
     @property
     def enabled(self) -> bool:

@@ -99,19 +99,20 @@ def _activities(env_config: Any) -> List[str]:
     return list(dict.fromkeys(names))
 
 
-def check_expert(label: str, expert: Any, env_config: Any) -> None:
-    """Refuse an expert whose actions would mean something else in the student's env, naming the setting."""
+def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: the {label} expert") -> None:
+    """Refuse an expert whose actions would mean something else in the student's env, naming the setting
+    (``who`` names the expert in the message)."""
     from .presets import env_config_from_dict
 
     trained = env_config_from_dict(expert.info["env"])  # its own env (load_policy gave it the student's)
     for name in CONTROL_FIELDS:
         if getattr(trained, name) != getattr(env_config, name):
-            raise Exo2DError(f"distill: the {label} expert ({expert.folder}) was trained with another {name} than "
-                             f"the student's env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")
+            raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) was trained with another {name} than "
+                             f"this env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")
     theirs, ours = trained.activity.gait_changes_of(label), env_config.activity.gait_changes_of(label)
     if tuple(theirs or ()) != tuple(ours or ()):
-        raise Exo2DError(f"distill: the {label} expert ({expert.folder}) has another {label} mode "
-                         f"(ActivityConfig.gaits) than the student's env: {tuple(theirs or ())!r} there, "
+        raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) has another {label} mode "
+                         f"(ActivityConfig.gaits) than this env: {tuple(theirs or ())!r} there, "
                          f"{tuple(ours or ())!r} here")
 
 

@@ -183,10 +183,11 @@ class EnvConfig:
     def for_evaluation(self) -> "EnvConfig":
         """This env without its training-only devices, for measuring a policy: full-height stairs (no height
         curriculum), the stated slope (no range), no speed line and no flight limit, so only a fall ends an episode
-        early."""
+        early; and episodes start at rest (no run-up)."""
         return dataclasses.replace(self, terrain=dataclasses.replace(self.terrain, step_rise_range_m=None,
                                                                      step_rise_increment_m=None,
                                                                      slope_range_deg=None),
+                                   activity=dataclasses.replace(self.activity, run_up_policy=None),
                                    min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None)
 
     @property
@@ -786,6 +787,11 @@ class Exo2DEnv(gym.Env):
     def distance(self) -> float:
         """Pelvis x progress since reset (m)."""
         return 0.0 if self.biped is None else self._state.pelvis_position[0] - self._x0
+
+    @property
+    def time(self) -> float:
+        """Simulated time since reset (s)."""
+        return 0.0 if self.biped is None else self._time
 
     def joint_positions(self) -> np.ndarray:
         """Hip, knee and foot (ankle) (x, y) of the left and right leg in the reward frame, shape (2, 3, 2).

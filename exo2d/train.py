@@ -78,8 +78,13 @@ def _make_env(config: Dict[str, Any]) -> gym.Env:
     """A training env whose step info holds only ``TRAINING_INFO``: the env's whole info (contacts, joint angles,
     reward terms, ...) costs about a tenth of a step to build, and SB3's DummyVecEnv deep-copies every info dict of
     every step (25 us a step for the whole one)."""
-    env = Exo2DEnv(config=env_config_from_dict(config))
+    env_config = env_config_from_dict(config)
+    env = Exo2DEnv(config=env_config)
     env.keep_info(TRAINING_INFO)
+    if env_config.activity.run_up_policy is not None:
+        from .run_up import run_up_env
+
+        return run_up_env(env, env_config)
     return env
 
 

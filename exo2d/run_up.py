@@ -1,0 +1,99 @@
+"""Training starts at walking speed: a trained walking policy walks each episode in, then hands over.
+
+An expert trained from a standing start on its own terrain meets its stairs
+at its own slow pace. In a wearer's errand the stairs come at walking speed,
+straight after a walk (the transition course of ``exo2d compare``). ``RunUp``
+gives training those starts: at every reset the ``lead`` policy walks on
+flat ground, told "walk", for a time drawn from ``seconds``; then the
+episode's activity begins (its ground laid ``ActivityConfig.terrain_lead_m``
+ahead, the label told at once) and the policy in training takes over from
+that state. The run-up's steps are not the episode's: their rewards and
+their length are left out, but they count towards the episode's time limit.
+
+``ActivityConfig.run_up_policy`` and ``run_up_s`` ask training for it
+(``exo2d.train.make_vec_env`` wraps each env); evaluation starts at rest as
+before (``EnvConfig.for_evaluation`` drops it).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Dict, Optional, Tuple
+
+import gymnasium as gym
+import numpy as np
+
+from .errors import Exo2DError
+
+RUN_UP_TRIES = 20
+"""Run-ups in a row that may end early (the lead fell) before ``reset`` gives up with an error."""
+
+
+class RunUp(gym.Wrapper):
+    """Walk ``lead`` for a drawn time on flat ground at every reset, then start the episode's activity.
+
+    Args:
+        env: an ``Exo2DEnv`` (or a wrapper of one) made with activities (``ActivityConfig(activity=...)``);
+            with "random", each episode's activity is drawn from its ``choices`` when the run-up ends.
+        lead: the walking policy, observation -> action (a ``TrainedPolicy`` of this env's layout).
+        seconds: (low, high) s of the run-up, drawn uniformly with the env's generator.
+    """
+
+    def __init__(self, env: gym.Env, lead: Callable[[np.ndarray], np.ndarray],
+                 seconds: Tuple[float, float] = (1.5, 4.0)) -> None:
+        super().__init__(env)
+        base = env.unwrapped
+        activity = base.config.activity
+        if not activity.enabled:
+            raise Exo2DError("RunUp needs an env made with activities (ActivityConfig(activity=...))")
+        low, high = seconds
+        if not 0 < low <= high:
+            raise Exo2DError(f"RunUp seconds must be (low, high) with 0 < low <= high, got {seconds!r}")
+        if high >= base.config.max_episode_seconds:
+            raise Exo2DError(f"RunUp seconds ({high} s at most) must end before the episode's "
+                             f"{base.config.max_episode_seconds} s")
+        self.lead = lead
+        self.seconds = (float(low), float(high))
+        self.run_up_s = 0.0
+        """The last reset's run-up (s)."""
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+              ) -> Tuple[np.ndarray, Dict[str, Any]]:
+        base = self.env.unwrapped
+        options = dict(options or {})
+        activity = options.pop("activity", None) or base.config.activity.activity
+        options.pop("label", None)
+        for _ in range(RUN_UP_TRIES):
+            obs, info = self.env.reset(seed=seed, options={**options, "activity": "walk"})
+            seed = None  # a retry goes on with the generator seeded once
+            until = float(base.np_random.uniform(*self.seconds))
+            ended = False
+            while base.time < until - 1e-9:
+                obs, _, terminated, truncated, info = self.env.step(self.lead(obs))
+                if terminated or truncated:
+                    ended = True
+                    break
+            if not ended:
+                self.run_up_s = base.time
+                if activity == "random":
+                    choices = base.config.activity.choices
+                    activity = choices[int(base.np_random.integers(len(choices)))]
+                base.set_activity(activity)
+                return base.observation(), info
+        raise Exo2DError(f"RunUp: the lead policy's run-up ended early {RUN_UP_TRIES} times in a row "
+                         "(it does not walk in this env)")
+
+
+def load_lead(env_config: Any) -> Any:
+    """``env_config.activity.run_up_policy`` loaded for that env, refused (naming the setting) if its actions
+    would mean something else there."""
+    from .distill import check_expert
+    from .policies import load_policy
+
+    lead = load_policy(env_config.activity.run_up_policy, env_config=env_config)
+    check_expert("walk", lead, env_config, who="the run-up policy")
+    return lead
+
+
+def run_up_env(env: gym.Env, env_config: Any) -> RunUp:
+    """``env`` wrapped in the ``RunUp`` its config asks for (``ActivityConfig.run_up_policy``, ``run_up_s``)."""
+    return RunUp(env, load_lead(env_config), env_config.activity.run_up_s)

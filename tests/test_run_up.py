@@ -1,0 +1,78 @@
+"""Run-up starts with real components: the bundled har-walk walking real Pymunk physics in, real PPO training."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from exo2d.activity import ActivityConfig
+from exo2d.env import Exo2DEnv
+from exo2d.errors import Exo2DError
+from exo2d.policies import load_policy
+from exo2d.presets import PPOConfig, Preset, env_config_from_dict, get_preset
+from exo2d.run_up import RunUp, load_lead
+from exo2d.train import make_vec_env, train
+
+
+@pytest.fixture(scope="module")
+def stairs_config():
+    """har-walk's env, every episode on stairs up, walked in by the bundled har-walk."""
+    values = load_policy("har-walk").info["env"]
+    config = env_config_from_dict(values)
+    activity = dataclasses.replace(config.activity, choices=("stairs_up",), run_up_policy="har-walk", run_up_s=(1.0, 2.0))
+    assert activity.activity == "random"  # as training has it: a draw from the choices, here always stairs up
+    return dataclasses.replace(config, activity=activity, max_episode_seconds=6.0)
+
+
+def test_the_lead_walks_the_episode_in_then_the_stairs_begin_ahead(stairs_config):
+    env = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), stairs_config.activity.run_up_s)
+    base = env.unwrapped
+    times, distances = [], []
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        times.append(base.time)
+        distances.append(base.distance)
+        assert base.activity == "stairs_up" and base.course.kind == "stairs_up"
+        names = list(base.observation_names)
+        assert obs[names.index("activity_stairs_up")] == 1.0 and obs[names.index("activity_walk")] == 0.0
+        front = max(leg[2][0] for leg in base.joint_positions())
+        first_stair = base.course.sections[-1].x0
+        assert front < first_stair <= front + stairs_config.activity.terrain_lead_m + 0.05
+        assert base.course.height_at(first_stair + 0.01) == pytest.approx(base.course.height_at(front) + base.stair_rise_m)
+    assert all(1.0 <= t <= 2.0 + 1e-9 for t in times) and len(set(times)) > 1  # drawn, within run_up_s
+    assert min(d / t for d, t in zip(distances, times)) > 0.5  # it arrives walking, not from rest
+    again, _ = env.reset(seed=0)
+    first, _ = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 2.0)).reset(seed=0)
+    np.testing.assert_array_equal(again, first)  # the same seed, the same start
+    _, reward, _, _, info = env.step(np.zeros(env.action_space.shape))
+    assert np.isfinite(reward) and base.time > times[0]
+
+
+@pytest.mark.slow  # trains PPO
+def test_training_walks_every_episode_in_and_evaluation_starts_at_rest(stairs_config, tmp_path):
+    from exo2d.presets import env_config_to_dict
+
+    ppo = PPOConfig(n_envs=2, n_steps=64, batch_size=64, n_epochs=1)
+    vec = make_vec_env(stairs_config, ppo, seed=0)
+    vec.reset()
+    assert all(e.unwrapped.activity == "stairs_up" and e.unwrapped.time >= 1.0 for e in vec.venv.envs)
+    vec.close()
+    assert stairs_config.for_evaluation().activity.run_up_policy is None
+    preset = Preset(name="har-walk", description="stairs, walked in", env=env_config_to_dict(stairs_config), ppo=ppo,
+                    total_timesteps=128, checkpoints=1, changes=get_preset("har-walk").changes)
+    result = train(preset, tmp_path / "run", steps=128, seed=0, progress_bar=False, gif_seconds=0.5, checkpoints=1)
+    trained = load_policy(result.folder)
+    assert trained.env_config.activity.run_up_policy == "har-walk"  # saved with it, for --resume
+
+
+def test_a_run_up_is_refused_where_it_cannot_work(stairs_config):
+    with pytest.raises(Exo2DError, match="run_up_policy.*ActivityConfig.activity"):
+        ActivityConfig(run_up_policy="har-walk")
+    with pytest.raises(ValueError, match="run_up_s"):
+        ActivityConfig(activity="stairs_up", run_up_policy="har-walk", run_up_s=(3.0, 1.0))
+    with pytest.raises(Exo2DError, match="must end before"):
+        RunUp(Exo2DEnv(config=stairs_config), lambda obs: obs, (1.0, 7.0))
+    other_body = dataclasses.replace(stairs_config, body=dataclasses.replace(stairs_config.body, max_knee_torque=
+                                                                                stairs_config.body.max_knee_torque + 1))
+    with pytest.raises(Exo2DError, match="run-up policy.*another body"):
+        load_lead(other_body)
