@@ -1,7 +1,7 @@
 """How far trained policies get on stairs and slopes, told the true activity from the start.
 
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
-                                [--rows stairs_up,stairs_down]
+                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
 seeds 1000 on) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
@@ -10,6 +10,12 @@ recognises, "walk" until the first window is complete). The stairs attempts in
 docs/reference/training.md were measured with it. Prints falls, speed, distance and time per row,
 and the steps: their mean length (front ankle ahead of the back one at each landing, in m and in
 treads) and how many a second.
+
+With ``--run-up LEAD`` each episode starts at walking speed instead: the policy LEAD walks it
+in on flat ground for ``--run-up-s`` seconds, told "walk", then the row's ground begins
+``ActivityConfig.terrain_lead_m`` ahead and MODEL, told the row's activity, takes over for the
+10 s (``exo2d.run_up.RunUp``: as a transition of the course meets it, the label on time). Speed
+and distance are then from the handover.
 """
 
 from __future__ import annotations
@@ -18,7 +24,8 @@ import argparse
 
 import numpy as np
 
-from exo2d.compare import COMPARE_ACTIVITIES, CompareConfig, _episode_metrics, _run, policy_controller
+from exo2d.compare import (COMPARE_ACTIVITIES, CompareConfig, _episode_metrics, _evaluation_config, _run,
+                           policy_controller)
 from exo2d.gait import gait_stats
 from exo2d.policies import load_policy
 
@@ -31,12 +38,18 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--rows", default="stairs_up,stairs_down", help="comma-separated, of "
                                                                         f"{', '.join(COMPARE_ACTIVITIES)}")
+    parser.add_argument("--run-up", metavar="LEAD", help="a walking policy that walks each episode in (see above)")
+    parser.add_argument("--run-up-s", type=float, default=3.0, help="seconds of the run-up (default 3)")
     args = parser.parse_args()
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
     for model in args.models:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
-            episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
+            if args.run_up:
+                episodes = [_walked_in(controller, row, args.run_up, args.run_up_s, config.seed + k, config)
+                            for k in range(args.episodes)]
+            else:
+                episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
             runs = [_episode_metrics(infos) for infos in episodes]
             distances = [r["distance_m"] for r in runs]
             gaits = [gait_stats(infos, [0.0] * len(infos), runs[k]["fell"]) for k, infos in enumerate(episodes)]
@@ -47,6 +60,22 @@ def main() -> None:
                   f"speed {np.mean([r['speed_mps'] for r in runs]):.2f} m/s, distance {np.mean(distances):.2f} m "
                   f"(least {np.min(distances):.2f}), {np.mean([r['time_s'] for r in runs]):.1f} s; steps of "
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
+
+
+def _walked_in(controller, row, lead, seconds, seed, config):
+    """One episode of ``row`` walked in by ``lead`` for ``seconds``: the infos from the handover on, with distance
+    and time counted from it."""
+    from exo2d.distill import check_expert
+    from exo2d.env import Exo2DEnv
+    from exo2d.rollout import run_episode
+    from exo2d.run_up import RunUp
+
+    env_config = _evaluation_config(controller.env_values, row, controller.told, 10.0 + seconds, config)
+    walker = load_policy(lead, env_config=env_config)
+    check_expert("walk", walker, env_config, who="the run-up policy")
+    env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds))
+    infos = run_episode(env, controller.policy, seed=seed).infos
+    return [{**i, "distance": i["distance"] - env.run_up_m, "time": i["time"] - env.run_up_s} for i in infos]
 
 
 if __name__ == "__main__":

@@ -55,6 +55,8 @@ class RunUp(gym.Wrapper):
         self.seconds = (float(low), float(high))
         self.run_up_s = 0.0
         """The last reset's run-up (s)."""
+        self.run_up_m = 0.0
+        """The distance the last reset's run-up walked (m, the env's ``distance`` at the handover)."""
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
               ) -> Tuple[np.ndarray, Dict[str, Any]]:
@@ -73,7 +75,7 @@ class RunUp(gym.Wrapper):
                     ended = True
                     break
             if not ended:
-                self.run_up_s = base.time
+                self.run_up_s, self.run_up_m = base.time, base.distance
                 if activity == "random":
                     choices = base.config.activity.choices
                     activity = choices[int(base.np_random.integers(len(choices)))]
