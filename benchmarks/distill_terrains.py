@@ -2,15 +2,16 @@
 
     python benchmarks/distill_terrains.py --walk RUN --stairs-up RUN --stairs-down RUN --slope RUN
         --out DIR [--iterations 6] [--steps 60000] [--epochs 20] [--seed 0]
-        [--rise-range 0.12,0.18] [--slope-range 10] [--episodes 30]
+        [--rise-range 0.12,0.18] [--slope-range 10] [--period 0] [--episodes 30]
 
 The student's env is ``exo2d.distill.mixed_env``: the walk expert's with every activity in the draw (one an
-episode), the stairs-up and stairs-down experts' gait modes for their labels, stairs of 30 cm tread drawn from
+episode, or with ``--period`` a new one every that many seconds), the stairs-up and stairs-down experts' gait modes for their labels, stairs of 30 cm tread drawn from
 ``--rise-range`` each episode and slopes from -``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk
 expert. It prints the distillation's iterations and its wall time, then measures the student on each row of
 ``exo2d compare`` (15 cm stairs of 30 cm tread, 10 degree slopes, flat ground), ``--episodes`` episodes of 10 s
-from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does. The training reference's
-distillation rows were made with it.
+from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does, and on the transition course
+of ``exo2d compare`` (``--episodes`` episodes, the label streamed from the IMU as there). The training
+reference's distillation rows were made with it.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from exo2d.compare import CompareConfig, _episode_metrics, _run, policy_controller
+from exo2d.compare import CompareConfig, _episode_metrics, _run, policy_controller, run_course
 from exo2d.distill import DistillConfig, distill, mixed_env
 from exo2d.policies import load_policy
 
@@ -39,6 +40,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--rise-range", default="0.12,0.18", help="stair heights of the student's env (m)")
     parser.add_argument("--slope-range", type=float, default=10.0, help="slopes of the student's env (+- degrees)")
+    parser.add_argument("--period", type=float, default=0.0, help="seconds between activity changes (0: one an "
+                                                                   "episode)")
     parser.add_argument("--episodes", type=int, default=30)
     args = parser.parse_args()
     experts = {"walk": args.walk, "stairs_up": args.stairs_up, "stairs_down": args.stairs_down, "slope": args.slope}
@@ -46,7 +49,7 @@ def main() -> None:
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed)
     started = time.perf_counter()
-    result = distill(experts, mixed_env(experts, rise, slope_deg=args.slope_range), Path(args.out), config=config,
+    result = distill(experts, mixed_env(experts, rise, slope_deg=args.slope_range, period_s=args.period), Path(args.out), config=config,
                      progress=lambda line: print(line, flush=True))
     print(f"distilled in {(time.perf_counter() - started) / 60:.1f} min into {result.folder}"
           + (" (interrupted)" if result.interrupted else ""), flush=True)
@@ -58,6 +61,9 @@ def main() -> None:
         print(f"{row}: falls {np.mean([r['fell'] for r in runs]):.0%} of {args.episodes}, speed "
               f"{np.mean([r['speed_mps'] for r in runs]):.2f} m/s (spread {np.std([r['speed_mps'] for r in runs]):.2f})"
               f", distance {np.mean([r['distance_m'] for r in runs]):.2f} m", flush=True)
+    course = run_course(controller, CompareConfig(episodes=args.episodes))
+    print(f"transition course: falls {course['fell']} of {course['episodes']} (by section "
+          f"{' / '.join(str(n) for n in course['falls_by_section'])}), distance {course['distance_m']:.1f} m", flush=True)
 
 
 if __name__ == "__main__":

@@ -138,3 +138,17 @@ def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terra
     assert dataclasses.replace(env_config, activity=walk.activity, terrain=walk.terrain) == walk  # the rest: walk's
     with pytest.raises(Exo2DError, match="no expert for slope"):
         mixed_env({k: v for k, v in experts.items() if k != "slope"})
+    config = mixed_env(experts, rise_range_m=(0.01, 0.02), slope_deg=3.0, period_s=2.0).for_evaluation()
+    changing, walker = Exo2DEnv(config=config), load_policy("har-walk", env_config=config)
+    obs, _ = changing.reset(seed=0)
+    seen = [changing.activity]
+    for _ in range(int(4.5 * config.control_hz)):
+        obs, _, terminated, truncated, _ = changing.step(walker(obs))
+        seen.append(changing.activity)
+        if terminated or truncated:
+            break
+    changes = [round(k / config.control_hz, 1) for k in range(1, len(seen)) if seen[k] != seen[k - 1]]
+    assert changes and changes == [2.0, 4.0][:len(changes)], changes  # a new activity every 2 s
+    assert len(changing.course.sections) >= 2  # with its ground (walk -> slope, say, lays one)
+    with pytest.raises(Exo2DError, match="period_s"):
+        mixed_env(experts, period_s=-1.0)
