@@ -1064,6 +1064,11 @@ class Exo2DEnv(gym.Env):
         """The true activity now (None without activities)."""
         return self._activity
 
+    @property
+    def label(self) -> Optional[str]:
+        """The activity the policy is told now (the HAR label; None without activities)."""
+        return self._label
+
     def keep_info(self, keys: Optional[Sequence[str]]) -> None:
         """From now on ``step``'s info holds only ``keys`` (some of ``LEAN_INFO``); None: the whole info again.
 

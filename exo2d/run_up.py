@@ -6,8 +6,9 @@ straight after a walk (the transition course of ``exo2d compare``). ``RunUp``
 gives training those starts: at every reset the ``lead`` policy walks on
 flat ground, told "walk", for a time drawn from ``seconds``; then the
 episode's activity begins (its ground laid ``ActivityConfig.terrain_lead_m``
-ahead, the label told at once) and the policy in training takes over from
-that state. The run-up's steps are not the episode's: their rewards and
+ahead) and the policy in training takes over from that state, told the
+activity at once or, with a label delay, told "walk" a little longer, as a
+streaming HAR label arrives after the change. The run-up's steps are not the episode's: their rewards and
 their length are left out, but they count towards the episode's time limit.
 
 ``ActivityConfig.run_up_policy`` and ``run_up_s`` ask training for it
@@ -36,10 +37,12 @@ class RunUp(gym.Wrapper):
             with "random", each episode's activity is drawn from its ``choices`` when the run-up ends.
         lead: the walking policy, observation -> action (a ``TrainedPolicy`` of this env's layout).
         seconds: (low, high) s of the run-up, drawn uniformly with the env's generator.
+        label_delay_s: (low, high) s drawn each episode for which, after the activity begins, the policy is
+            still told "walk" (and its mode stays walking's): the HAR label's delay. (0, 0): told at once.
     """
 
     def __init__(self, env: gym.Env, lead: Callable[[np.ndarray], np.ndarray],
-                 seconds: Tuple[float, float] = (1.5, 4.0)) -> None:
+                 seconds: Tuple[float, float] = (1.5, 4.0), label_delay_s: Tuple[float, float] = (0.0, 0.0)) -> None:
         super().__init__(env)
         base = env.unwrapped
         activity = base.config.activity
@@ -51,8 +54,12 @@ class RunUp(gym.Wrapper):
         if high >= base.config.max_episode_seconds:
             raise Exo2DError(f"RunUp seconds ({high} s at most) must end before the episode's "
                              f"{base.config.max_episode_seconds} s")
+        if not 0 <= label_delay_s[0] <= label_delay_s[1]:
+            raise Exo2DError(f"RunUp label_delay_s must be (low, high) with 0 <= low <= high, got {label_delay_s!r}")
         self.lead = lead
         self.seconds = (float(low), float(high))
+        self.label_delay_s = (float(label_delay_s[0]), float(label_delay_s[1]))
+        self._tell: Optional[Tuple[float, str]] = None  # (time, activity): when the label is to change
         self.run_up_s = 0.0
         """The last reset's run-up (s)."""
         self.run_up_m = 0.0
@@ -79,10 +86,27 @@ class RunUp(gym.Wrapper):
                 if activity == "random":
                     choices = base.config.activity.choices
                     activity = choices[int(base.np_random.integers(len(choices)))]
-                base.set_activity(activity)
+                delay = float(base.np_random.uniform(*self.label_delay_s)) if self.label_delay_s[1] > 0 else 0.0
+                if delay > 0:
+                    base.set_activity(activity, label="walk")
+                    self._tell = (base.time + delay, activity)
+                else:
+                    base.set_activity(activity)
+                    self._tell = None
                 return base.observation(), info
         raise Exo2DError(f"RunUp: the lead policy's run-up ended early {RUN_UP_TRIES} times in a row "
                          "(it does not walk in this env)")
+
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        base = self.env.unwrapped
+        if self._tell is not None and base.time >= self._tell[0] - 1e-9:
+            base.set_label(self._tell[1])  # the label arrives: the next observation (this one) shows it
+            self._tell = None
+            obs = base.observation()
+            if "activity_label" in info:
+                info["activity_label"] = base.label
+        return obs, reward, terminated, truncated, info
 
 
 def load_lead(env_config: Any) -> Any:
@@ -97,5 +121,7 @@ def load_lead(env_config: Any) -> Any:
 
 
 def run_up_env(env: gym.Env, env_config: Any) -> RunUp:
-    """``env`` wrapped in the ``RunUp`` its config asks for (``ActivityConfig.run_up_policy``, ``run_up_s``)."""
-    return RunUp(env, load_lead(env_config), env_config.activity.run_up_s)
+    """``env`` wrapped in the ``RunUp`` its config asks for (``ActivityConfig.run_up_policy``, ``run_up_s``,
+    ``run_up_label_delay_s``)."""
+    a = env_config.activity
+    return RunUp(env, load_lead(env_config), a.run_up_s, a.run_up_label_delay_s)

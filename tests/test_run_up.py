@@ -48,6 +48,25 @@ def test_the_lead_walks_the_episode_in_then_the_stairs_begin_ahead(stairs_config
     assert np.isfinite(reward) and base.time > times[0]
 
 
+def test_with_a_label_delay_the_policy_is_told_walk_until_the_delay_is_over(stairs_config):
+    env = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 1.0), label_delay_s=(0.5, 0.5))
+    base = env.unwrapped
+    walk = list(base.observation_names).index("activity_walk")
+    obs, _ = env.reset(seed=0)
+    assert (base.activity, base.label, obs[walk]) == ("stairs_up", "walk", 1.0)  # the stairs are there, untold
+    told = []
+    for _ in range(int(0.7 * stairs_config.control_hz)):
+        obs, _, terminated, _, _ = env.step(np.zeros(env.action_space.shape))
+        told.append((round(base.time - env.run_up_s, 2), base.label, obs[walk]))
+        if terminated:
+            break
+    first = next(t for t, label, _ in told if label == "stairs_up")
+    assert first == pytest.approx(0.5, abs=0.02)
+    assert all(shown == (1.0 if label == "walk" else 0.0) for _, label, shown in told)  # the observation says so
+    obs, _ = env.reset(seed=1)
+    assert base.label == "walk" and base.course.kind == "stairs_up"  # every episode again
+
+
 @pytest.mark.slow  # trains PPO
 def test_training_walks_every_episode_in_and_evaluation_starts_at_rest(stairs_config, tmp_path):
     from exo2d.presets import env_config_to_dict
