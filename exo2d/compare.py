@@ -141,11 +141,15 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     terrain = dataclasses.asdict(terrain) if dataclasses.is_dataclass(terrain) else dict(terrain)
     terrain.update(step_rise_m=config.stair_rise_m, step_run_m=config.stair_run_m,
                    slope_deg=-config.slope_deg if activity == "slope_down" else config.slope_deg)
-    modes = values.get("activity", {})  # the controller's gait modes (ActivityConfig.gaits) go with it
-    modes = modes.gaits if isinstance(modes, ActivityConfig) else tuple(dict(modes).get("gaits", ()))
+    # The controller's gait modes (ActivityConfig.gaits) go with it, and how fast a new one blends in.
+    own = values.get("activity", {})
+    own = dataclasses.asdict(own) if isinstance(own, ActivityConfig) else dict(own)
+    modes = tuple(own.get("gaits", ()))
+    blend = own.get("mode_blend_s", ActivityConfig.mode_blend_s)
     env = env_config_from_dict({**values, "terrain": terrain, "measure_effort": True, "max_episode_seconds": seconds,
                                 "activity": ActivityConfig(activity=ENV_ACTIVITY.get(activity, activity),
-                                                           in_observation=told, gaits=modes)})
+                                                           in_observation=told, gaits=modes,
+                                                           mode_blend_s=blend)})
     return env.for_evaluation()
 
 
@@ -183,7 +187,7 @@ def policy_controller(name: str, policy: Any) -> Controller:
     from .presets import env_config_to_dict
 
     values = env_config_to_dict(policy.env_config)
-    values["activity"] = {"gaits": values["activity"]["gaits"]}
+    values["activity"] = {name: values["activity"][name] for name in ("gaits", "mode_blend_s")}
     return Controller(name, policy, values, told=policy.env_config.activity.one_hot)
 
 

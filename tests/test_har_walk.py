@@ -750,5 +750,9 @@ def test_row_config_puts_a_trained_policy_on_a_comparison_row():
     assert {0.0, 0.12, 0.24} <= heights  # the first stairs, 12 cm each
     assert not row_config(load_policy("terrains"), "walk").activity.in_observation
     assert row_config(told, "slope_down").terrain.slope_deg == -10.0
+    quick = dataclasses.replace(told, env_config=dataclasses.replace(told.env_config, activity=dataclasses.replace(
+        told.env_config.activity, gaits=STAIR_MODE, mode_blend_s=0.2)))
+    modes = row_config(quick, "stairs_up").activity
+    assert (modes.gaits, modes.mode_blend_s) == (STAIR_MODE, 0.2)  # its modes go with it, and their blend
     with pytest.raises(Exo2DError, match="unknown comparison row 'stairs'"):
         row_config(told, "stairs")
