@@ -159,41 +159,35 @@ def test_the_speed_emphasis_scales_the_forward_term_and_stand_stops_the_speed_li
     assert infos["walk"]["too_slow"] and not infos["stand"]["too_slow"]    # no speed line in the stand task
 
 
-def test_a_speed_cap_of_an_activity_caps_both_speed_terms():
-    from exo2d.activity import Emphasis, _default_emphasis
+def _speed_terms_at_1_mps(walk_emphasis=None):
+    """The reward terms of a step at 1 m/s in the walk activity, with ``walk_emphasis`` (None: the default)."""
+    from exo2d.activity import _default_emphasis
 
-    capped = tuple((name, Emphasis(e.speed, e.stability, 0.05) if name == "walk" else e)
-                   for name, e in _default_emphasis())
-    terms = {}
-    for emphasis in (_default_emphasis(), capped):
-        env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", emphasis=emphasis),
-                                        reward_model="both", alternate_legs=False, action_mode="position",
-                                        reward=RewardConfig(forward_per_second=True, forward_signed=True)))
-        env.reset(seed=0)
-        for body in env.biped._bodies:
-            body.velocity = (1.0, 0.0)  # well above the cap
-        terms[emphasis is capped] = env.step(np.zeros(6))[4]["reward_terms"]
-    assert terms[False]["forward"] > 20 * 0.05 and terms[False]["v_forward"] > 0.5
-    assert terms[True]["forward"] == pytest.approx(20.0 * 0.05)  # C_fwd * cap
-    assert terms[True]["v_forward"] == pytest.approx(0.05)       # w1 * cap
+    emphasis = tuple((name, walk_emphasis if name == "walk" and walk_emphasis is not None else e)
+                     for name, e in _default_emphasis())
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", emphasis=emphasis),
+                                    reward_model="both", alternate_legs=False, action_mode="position",
+                                    reward=RewardConfig(forward_per_second=True, forward_signed=True)))
+    env.reset(seed=0)
+    for body in env.biped._bodies:
+        body.velocity = (1.0, 0.0)  # well above the caps below
+    return env.step(np.zeros(6))[4]["reward_terms"]
+
+
+def test_a_speed_cap_of_an_activity_caps_both_speed_terms():
+    from exo2d.activity import Emphasis
+
+    free, capped = _speed_terms_at_1_mps(), _speed_terms_at_1_mps(Emphasis(1.0, 0.5, 0.05))
+    assert free["forward"] > 20 * 0.05 and free["v_forward"] > 0.5
+    assert capped["forward"] == pytest.approx(20.0 * 0.05)  # C_fwd * cap
+    assert capped["v_forward"] == pytest.approx(0.05)       # w1 * cap
 
 
 def test_an_over_cap_cost_of_an_activity_costs_in_both_speed_terms():
-    from exo2d.activity import Emphasis, _default_emphasis
+    from exo2d.activity import Emphasis
 
-    terms = {}
-    for cost in (0.0, 1.0):
-        emphasis = tuple((name, Emphasis(e.speed, e.stability, 0.05, cost) if name == "walk" else e)
-                         for name, e in _default_emphasis())
-        env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk", emphasis=emphasis),
-                                        reward_model="both", alternate_legs=False, action_mode="position",
-                                        reward=RewardConfig(forward_per_second=True, forward_signed=True)))
-        env.reset(seed=0)
-        for body in env.biped._bodies:
-            body.velocity = (1.0, 0.0)  # well above the cap
-        terms[cost] = env.step(np.zeros(6))[4]["reward_terms"]
-    assert terms[0.0]["forward"] == pytest.approx(20.0 * 0.05)
-    assert terms[1.0]["forward"] < 0.0 and terms[1.0]["v_forward"] < 0.0  # well above the cap costs
+    costly = _speed_terms_at_1_mps(Emphasis(1.0, 0.5, 0.05, 1.0))
+    assert costly["forward"] < 0.0 and costly["v_forward"] < 0.0  # well above the cap costs
     with pytest.raises(ValueError, match="over_cap_cost.*speed_cap_mps"):
         Emphasis(over_cap_cost=1.0)
 
