@@ -8,8 +8,9 @@ flat ground, told "walk", for a time drawn from ``seconds``; then the
 episode's activity begins (its ground laid ``ActivityConfig.terrain_lead_m``
 ahead) and the policy in training takes over from that state, told the
 activity at once or, with a label delay, told "walk" a little longer, as a
-streaming HAR label arrives after the change. The run-up's steps are not the episode's: their rewards and
-their length are left out, but they count towards the episode's time limit.
+streaming HAR label arrives after the change. The run-up's steps are not the
+episode's: their rewards and their length are left out, but they count
+towards the episode's time limit and its distance.
 
 ``ActivityConfig.run_up_policy`` and ``run_up_s`` ask training for it
 (``exo2d.train.make_vec_env`` wraps each env); evaluation starts at rest as
@@ -70,7 +71,8 @@ class RunUp(gym.Wrapper):
         base = self.env.unwrapped
         options = dict(options or {})
         activity = options.pop("activity", None) or base.config.activity.activity
-        options.pop("label", None)
+        if options.get("label") is not None:
+            raise Exo2DError("RunUp tells the label itself (walk, then the activity): leave out options['label']")
         for _ in range(RUN_UP_TRIES):
             obs, info = self.env.reset(seed=seed, options={**options, "activity": "walk"})
             seed = None  # a retry goes on with the generator seeded once
