@@ -5,9 +5,9 @@
         [--rise-range 0.12,0.18] [--slope-range 10] [--period 0] [--episodes 30]
 
 The student's env is ``exo2d.distill.mixed_env``: the walk expert's with every activity in the draw (one an
-episode, or with ``--period`` a new one every that many seconds), the stairs-up and stairs-down experts' gait modes for their labels, stairs of 30 cm tread drawn from
-``--rise-range`` each episode and slopes from -``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk
-expert. It prints the distillation's iterations and its wall time, then measures the student on each row of
+episode, or with ``--period`` a new one every that many seconds), the stairs-up and stairs-down experts' gait
+modes for their labels, stairs of 30 cm tread drawn from ``--rise-range`` each episode and slopes from
+-``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk expert. It prints the distillation's iterations and its wall time, then measures the student on each row of
 ``exo2d compare`` (15 cm stairs of 30 cm tread, 10 degree slopes, flat ground), ``--episodes`` episodes of 10 s
 from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does, and on the transition course
 of ``exo2d compare`` (``--episodes`` episodes, the label streamed from the IMU as there). The training
@@ -49,8 +49,8 @@ def main() -> None:
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed)
     started = time.perf_counter()
-    result = distill(experts, mixed_env(experts, rise, slope_deg=args.slope_range, period_s=args.period), Path(args.out), config=config,
-                     progress=lambda line: print(line, flush=True))
+    env_config = mixed_env(experts, rise, slope_deg=args.slope_range, period_s=args.period)
+    result = distill(experts, env_config, Path(args.out), config=config, progress=lambda line: print(line, flush=True))
     print(f"distilled in {(time.perf_counter() - started) / 60:.1f} min into {result.folder}"
           + (" (interrupted)" if result.interrupted else ""), flush=True)
     controller = policy_controller(args.out, load_policy(args.out))

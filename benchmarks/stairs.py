@@ -46,8 +46,8 @@ def main() -> None:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
             if args.run_up:
-                episodes = [_walked_in(controller, row, args.run_up, args.run_up_s, config.seed + k, config)
-                            for k in range(args.episodes)]
+                walk_in = _walk_in(controller, row, args.run_up, args.run_up_s, config)
+                episodes = [walk_in(config.seed + k) for k in range(args.episodes)]
             else:
                 episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
             runs = [_episode_metrics(infos) for infos in episodes]
@@ -62,9 +62,9 @@ def main() -> None:
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
 
 
-def _walked_in(controller, row, lead, seconds, seed, config):
-    """One episode of ``row`` walked in by ``lead`` for ``seconds``: the infos from the handover on, with distance
-    and time counted from it."""
+def _walk_in(controller, row, lead, seconds, config):
+    """Episodes of ``row`` walked in by ``lead`` for ``seconds``: a function of the seed giving an episode's infos
+    from the handover on, with distance and time counted from it."""
     from exo2d.distill import check_expert
     from exo2d.env import Exo2DEnv
     from exo2d.rollout import run_episode
@@ -74,8 +74,12 @@ def _walked_in(controller, row, lead, seconds, seed, config):
     walker = load_policy(lead, env_config=env_config)
     check_expert("walk", walker, env_config, who="the run-up policy")
     env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds))
-    infos = run_episode(env, controller.policy, seed=seed).infos
-    return [{**i, "distance": i["distance"] - env.run_up_m, "time": i["time"] - env.run_up_s} for i in infos]
+
+    def episode(seed):
+        infos = run_episode(env, controller.policy, seed=seed).infos
+        return [{**i, "distance": i["distance"] - env.run_up_m, "time": i["time"] - env.run_up_s} for i in infos]
+
+    return episode
 
 
 if __name__ == "__main__":
