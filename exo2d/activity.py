@@ -151,6 +151,9 @@ class ActivityConfig:
         if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
             raise Exo2DError("ActivityConfig.emphasis must give one Emphasis for each of "
                              f"{', '.join(ACTIVITIES)}, got {self.emphasis!r}")
+        if self.run_up_policy is not None and not (isinstance(self.run_up_policy, str) and self.run_up_policy.strip()):
+            raise Exo2DError(f"ActivityConfig.run_up_policy must be None or a policy (a bundled name or a training "
+                             f"folder), got {self.run_up_policy!r}")
         if self.run_up_policy is not None and self.activity is None:
             raise Exo2DError("ActivityConfig.run_up_policy walks an episode in before its activity: set "
                              "ActivityConfig.activity too")

@@ -87,6 +87,9 @@ def test_training_walks_every_episode_in_and_evaluation_starts_at_rest(stairs_co
 def test_a_run_up_is_refused_where_it_cannot_work(stairs_config):
     with pytest.raises(Exo2DError, match="run_up_policy.*ActivityConfig.activity"):
         ActivityConfig(run_up_policy="har-walk")
+    for bad in (3.0, "", True):
+        with pytest.raises(Exo2DError, match=r"ActivityConfig.run_up_policy must be None or a policy"):
+            ActivityConfig(activity="walk", run_up_policy=bad)
     with pytest.raises(ValueError, match="run_up_s"):
         ActivityConfig(activity="stairs_up", run_up_policy="har-walk", run_up_s=(3.0, 1.0))
     with pytest.raises(Exo2DError, match="must end before"):
