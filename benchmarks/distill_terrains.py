@@ -7,7 +7,8 @@
 The student's env is ``exo2d.distill.mixed_env``: the walk expert's with every activity in the draw (one an
 episode, or with ``--period`` a new one every that many seconds), the stairs-up and stairs-down experts' gait
 modes for their labels, stairs of 30 cm tread drawn from ``--rise-range`` each episode and slopes from
--``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk expert. It prints the distillation's iterations and its wall time, then measures the student on each row of
+-``--slope-range`` to +``--slope-range`` degrees. The student starts as the walk expert. It prints the
+distillation's iterations and its wall time, then measures the student on each row of
 ``exo2d compare`` (15 cm stairs of 30 cm tread, 10 degree slopes, flat ground), ``--episodes`` episodes of 10 s
 from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does, and on the transition course
 of ``exo2d compare`` (``--episodes`` episodes, the label streamed from the IMU as there). The training
@@ -62,8 +63,9 @@ def main() -> None:
               f"{np.mean([r['speed_mps'] for r in runs]):.2f} m/s (spread {np.std([r['speed_mps'] for r in runs]):.2f})"
               f", distance {np.mean([r['distance_m'] for r in runs]):.2f} m", flush=True)
     course = run_course(controller, CompareConfig(episodes=args.episodes))
-    print(f"transition course: falls {course['fell']} of {course['episodes']} (by section "
-          f"{' / '.join(str(n) for n in course['falls_by_section'])}), distance {course['distance_m']:.1f} m", flush=True)
+    by_section = " / ".join(str(n) for n in course["falls_by_section"])
+    print(f"transition course: falls {course['fell']} of {course['episodes']} (by section {by_section}), "
+          f"distance {course['distance_m']:.1f} m", flush=True)
 
 
 if __name__ == "__main__":

@@ -23,8 +23,9 @@ from exo2d.terrain import Terrain
 
 CONFIGS = (ActivityConfig, Emphasis, PDConfig, BodyConfig, CompareConfig, EnvConfig, WindowConfig, HARRewardConfig,
            StreamConfig, PPOConfig, RewardConfig, GaitConfig, Terrain)
-CHECKED_IN_POST_INIT = {("ActivityConfig", "emphasis"), ("ActivityConfig", "gaits"), ("ActivityConfig", "run_up_policy"),
-                        ("PDConfig", "modes"), ("CompareConfig", "adaptation_schedule"), ("CompareConfig", "course")}
+CHECKED_IN_POST_INIT = {("ActivityConfig", "emphasis"), ("ActivityConfig", "gaits"),
+                        ("ActivityConfig", "run_up_policy"), ("PDConfig", "modes"),
+                        ("CompareConfig", "adaptation_schedule"), ("CompareConfig", "course")}
 """Fields whose rule ties them to a table or another config (checked in ``__post_init__`` instead)."""
 IN_THE_USERS_WORDS = (WindowConfig, CompareConfig, PPOConfig)
 """Settings typed at the command line: named without the class (``--window``: "the window (samples)")."""

@@ -19,7 +19,8 @@ def stairs_config():
     """har-walk's env, every episode on stairs up, walked in by the bundled har-walk."""
     values = load_policy("har-walk").info["env"]
     config = env_config_from_dict(values)
-    activity = dataclasses.replace(config.activity, choices=("stairs_up",), run_up_policy="har-walk", run_up_s=(1.0, 2.0))
+    activity = dataclasses.replace(config.activity, choices=("stairs_up",), run_up_policy="har-walk",
+                                   run_up_s=(1.0, 2.0))
     assert activity.activity == "random"  # as training has it: a draw from the choices, here always stairs up
     return dataclasses.replace(config, activity=activity, max_episode_seconds=6.0)
 
@@ -38,7 +39,8 @@ def test_the_lead_walks_the_episode_in_then_the_stairs_begin_ahead(stairs_config
         front = max(leg[2][0] for leg in base.joint_positions())
         first_stair = base.course.sections[-1].x0
         assert front < first_stair <= front + stairs_config.activity.terrain_lead_m + 0.05
-        assert base.course.height_at(first_stair + 0.01) == pytest.approx(base.course.height_at(front) + base.stair_rise_m)
+        rise = base.course.height_at(first_stair + 0.01) - base.course.height_at(front)
+        assert rise == pytest.approx(base.stair_rise_m)
     assert all(1.0 <= t <= 2.0 + 1e-9 for t in times) and len(set(times)) > 1  # drawn, within run_up_s
     assert min(d / t for d, t in zip(distances, times)) > 0.5  # it arrives walking, not from rest
     again, _ = env.reset(seed=0)
