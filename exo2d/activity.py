@@ -121,6 +121,8 @@ class ActivityConfig:
     that it meets its terrain at walking speed (``exo2d.run_up.RunUp``); None: episodes start at rest."""
     run_up_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.1, 60.0))] = (1.5, 4.0)
     """(low, high) seconds of the run-up, drawn each episode."""
+    run_up_share: Annotated[float, Number(ge=0, le=1)] = 1.0
+    """The fraction of training episodes walked in (each reset draws); the others start at rest."""
     run_up_label_delay_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 10.0))] = (0.0, 0.0)
     """(low, high) seconds, drawn each episode, for which the policy is still told "walk" after the activity begins
     (the HAR label's delay; its mode stays walking's too); (0, 0): told at once."""

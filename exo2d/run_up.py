@@ -40,10 +40,12 @@ class RunUp(gym.Wrapper):
         seconds: (low, high) s of the run-up, drawn uniformly with the env's generator.
         label_delay_s: (low, high) s drawn each episode for which, after the activity begins, the policy is
             still told "walk" (and its mode stays walking's): the HAR label's delay. (0, 0): told at once.
+        share: the fraction of episodes walked in (drawn each reset); the others start at rest as without it.
     """
 
     def __init__(self, env: gym.Env, lead: Callable[[np.ndarray], np.ndarray],
-                 seconds: Tuple[float, float] = (1.5, 4.0), label_delay_s: Tuple[float, float] = (0.0, 0.0)) -> None:
+                 seconds: Tuple[float, float] = (1.5, 4.0), label_delay_s: Tuple[float, float] = (0.0, 0.0),
+                 share: float = 1.0) -> None:
         super().__init__(env)
         base = env.unwrapped
         activity = base.config.activity
@@ -57,7 +59,10 @@ class RunUp(gym.Wrapper):
                              f"{base.config.max_episode_seconds} s")
         if not 0 <= label_delay_s[0] <= label_delay_s[1]:
             raise Exo2DError(f"RunUp label_delay_s must be (low, high) with 0 <= low <= high, got {label_delay_s!r}")
+        if not 0.0 <= share <= 1.0:
+            raise Exo2DError(f"RunUp share must be a fraction (0-1) of the episodes, got {share!r}")
         self.lead = lead
+        self.share = float(share)
         self.seconds = (float(low), float(high))
         self.label_delay_s = (float(label_delay_s[0]), float(label_delay_s[1]))
         self._tell: Optional[Tuple[float, str]] = None  # (time, activity): when the label is to change
@@ -73,6 +78,13 @@ class RunUp(gym.Wrapper):
         activity = options.pop("activity", None) or base.config.activity.activity
         if options.get("label") is not None:
             raise Exo2DError("RunUp tells the label itself (walk, then the activity): leave out options['label']")
+        if self.share < 1.0:
+            self.env.reset(seed=seed)  # seeds the generator that draws whether this one is walked in
+            seed = None
+            if base.np_random.uniform() >= self.share:
+                self._tell, self.run_up_s, self.run_up_m = None, 0.0, 0.0
+                start = {**options, "activity": activity} if activity != "random" else options
+                return self.env.reset(options=start or None)
         for _ in range(RUN_UP_TRIES):
             obs, info = self.env.reset(seed=seed, options={**options, "activity": "walk"})
             seed = None  # a retry goes on with the generator seeded once
@@ -126,4 +138,4 @@ def run_up_env(env: gym.Env, env_config: Any) -> RunUp:
     """``env`` wrapped in the ``RunUp`` its config asks for (``ActivityConfig.run_up_policy``, ``run_up_s``,
     ``run_up_label_delay_s``)."""
     a = env_config.activity
-    return RunUp(env, load_lead(env_config), a.run_up_s, a.run_up_label_delay_s)
+    return RunUp(env, load_lead(env_config), a.run_up_s, a.run_up_label_delay_s, a.run_up_share)

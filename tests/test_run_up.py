@@ -69,6 +69,20 @@ def test_with_a_label_delay_the_policy_is_told_walk_until_the_delay_is_over(stai
     assert base.label == "walk" and base.course.kind == "stairs_up"  # every episode again
 
 
+def test_a_share_of_the_episodes_starts_at_rest(stairs_config):
+    env = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 2.0), share=0.5)
+    base = env.unwrapped
+    starts = []
+    for seed in range(12):
+        env.reset(seed=seed)
+        starts.append(base.time)
+        assert base.activity == "stairs_up" and base.label == "stairs_up"
+    at_rest = [t for t in starts if t == 0.0]
+    assert 0 < len(at_rest) < len(starts) and all(1.0 <= t <= 2.0 + 1e-9 for t in starts if t > 0)
+    assert env.reset(seed=3)[0].tolist() == RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config),
+                                                  (1.0, 2.0), share=0.5).reset(seed=3)[0].tolist()
+
+
 @pytest.mark.slow  # trains PPO
 def test_training_walks_every_episode_in_and_evaluation_starts_at_rest(stairs_config, tmp_path):
     from exo2d.presets import env_config_to_dict
