@@ -152,3 +152,6 @@ def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terra
     assert len(changing.course.sections) >= 2  # with its ground (walk -> slope, say, lays one)
     with pytest.raises(Exo2DError, match="period_s"):
         mixed_env(experts, period_s=-1.0)
+    assert mixed_env(experts, mode_blend_s=0.2).activity.mode_blend_s == 0.2
+    with pytest.raises(ValueError, match="mode_blend_s"):
+        mixed_env(experts, mode_blend_s=-1.0)
