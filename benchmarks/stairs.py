@@ -1,7 +1,8 @@
 """How far trained policies get on stairs and slopes, told the true activity from the start.
 
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
-                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]]
+                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]
+                                [--leg ACTIVITY POLICY SECONDS ...]]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
 seeds 1000 on) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
@@ -15,7 +16,9 @@ With ``--run-up LEAD`` each episode starts at walking speed instead: the policy 
 in on flat ground for ``--run-up-s`` seconds, told "walk", then the row's ground begins
 ``ActivityConfig.terrain_lead_m`` ahead and MODEL, told the row's activity, takes over for the
 10 s (``exo2d.run_up.RunUp``: as a transition of the course meets it, the label on time). Speed
-and distance are then from the handover.
+and distance are then from the handover. Each ``--leg ACTIVITY POLICY SECONDS`` adds a leg to the
+run-up after the walk: POLICY, told ACTIVITY, walks on that activity's ground for SECONDS before the
+handover (``--rows walk --leg stairs_up CLIMBER 4``: MODEL starts on the landing after a climb).
 """
 
 from __future__ import annotations
@@ -40,13 +43,16 @@ def main() -> None:
                                                                         f"{', '.join(COMPARE_ACTIVITIES)}")
     parser.add_argument("--run-up", metavar="LEAD", help="a walking policy that walks each episode in (see above)")
     parser.add_argument("--run-up-s", type=float, default=3.0, help="seconds of the run-up (default 3)")
+    parser.add_argument("--leg", nargs=3, action="append", default=[], metavar=("ACTIVITY", "POLICY", "SECONDS"),
+                        help="a leg of the run-up after the walk (repeatable; see above)")
     args = parser.parse_args()
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
     for model in args.models:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
             if args.run_up:
-                walk_in = _walk_in(controller, row, args.run_up, args.run_up_s, config)
+                legs = [(name, policy, float(seconds)) for name, policy, seconds in args.leg]
+                walk_in = _walk_in(controller, row, args.run_up, args.run_up_s, config, legs)
                 episodes = [walk_in(config.seed + k) for k in range(args.episodes)]
             else:
                 episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
@@ -62,18 +68,25 @@ def main() -> None:
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
 
 
-def _walk_in(controller, row, lead, seconds, config):
-    """Episodes of ``row`` walked in by ``lead`` for ``seconds``: a function of the seed giving an episode's infos
-    from the handover on, with distance and time counted from it."""
+def _walk_in(controller, row, lead, seconds, config, legs=()):
+    """Episodes of ``row`` walked in by ``lead`` for ``seconds``, then by each of ``legs`` ((activity, policy,
+    seconds)): a function of the seed giving an episode's infos from the handover on, with distance and time
+    counted from it."""
     from exo2d.distill import check_expert
     from exo2d.env import Exo2DEnv
     from exo2d.rollout import run_episode
     from exo2d.run_up import RunUp
 
-    env_config = _evaluation_config(controller.env_values, row, controller.told, 10.0 + seconds, config)
+    run_up_s = seconds + sum(leg_s for _, _, leg_s in legs)
+    env_config = _evaluation_config(controller.env_values, row, controller.told, 10.0 + run_up_s, config)
     walker = load_policy(lead, env_config=env_config)
     check_expert("walk", walker, env_config, who="the run-up policy")
-    env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds))
+    walkers = []
+    for name, folder, leg_s in legs:
+        policy = load_policy(folder, env_config=env_config)
+        check_expert(name, policy, env_config, who=f"the run-up's {name} policy")
+        walkers.append((name, policy, (leg_s, leg_s)))
+    env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds), legs=walkers)
 
     def episode(seed):
         infos = run_episode(env, controller.policy, seed=seed).infos

@@ -15,8 +15,9 @@ progress expected.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
-from typing import Annotated, Dict, Optional, Tuple
+from typing import Annotated, Any, Dict, Optional, Tuple
 
 from .checks import Interval, Names, NonNegative, Number, OneOf, Switch, validate
 from .errors import Exo2DError
@@ -126,6 +127,10 @@ class ActivityConfig:
     run_up_label_delay_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 10.0))] = (0.0, 0.0)
     """(low, high) seconds, drawn each episode, for which the policy is still told "walk" after the activity begins
     (the HAR label's delay; its mode stays walking's too); (0, 0): told at once."""
+    run_up_legs: Tuple[Tuple[str, str, Tuple[float, float]], ...] = ()
+    """Training: more of the way after the walking run-up, before the handover: (activity, policy, (low, high)
+    seconds) legs, each walked by its policy on its activity's ground, told that activity; e.g. ``(("stairs_up",
+    CLIMBER, (3, 6)),)`` with the episode's activity "walk" starts it on the landing after a climb."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -159,6 +164,30 @@ class ActivityConfig:
         if self.run_up_policy is not None and self.activity is None:
             raise Exo2DError("ActivityConfig.run_up_policy walks an episode in before its activity: set "
                              "ActivityConfig.activity too")
+        object.__setattr__(self, "run_up_legs", tuple(self._checked_leg(entry) for entry in self.run_up_legs))
+        if self.run_up_legs and self.run_up_policy is None:
+            raise Exo2DError("ActivityConfig.run_up_legs follow the walking run-up: set ActivityConfig.run_up_policy "
+                             "too")
+
+    @staticmethod
+    def _checked_leg(entry: Any) -> Tuple[str, str, Tuple[float, float]]:
+        """One of ``run_up_legs`` as (activity, policy, (low, high)), or an error naming what is wrong with it."""
+        expected = "(activity, policy, (low, high) seconds)"
+        try:
+            activity, policy, (low, high) = entry
+            low, high = float(low), float(high)
+        except (TypeError, ValueError):
+            raise Exo2DError(f"ActivityConfig.run_up_legs: each leg is {expected}, got {entry!r}") from None
+        if activity not in ACTIVITIES:
+            raise Exo2DError(f"ActivityConfig.run_up_legs: unknown activity {activity!r} in {entry!r}: expected one "
+                             f"of {', '.join(ACTIVITIES)}")
+        if not (isinstance(policy, str) and policy.strip()):
+            raise Exo2DError(f"ActivityConfig.run_up_legs: the policy of a leg must be a bundled name or a training "
+                             f"folder, got {policy!r} in {entry!r}")
+        if not (math.isfinite(low) and math.isfinite(high) and 0 < low <= high <= 60):
+            raise Exo2DError(f"ActivityConfig.run_up_legs: a leg's seconds must be (low, high) with 0 < low <= high "
+                             f"<= 60, got {(low, high)!r} in {entry!r}")
+        return (activity, policy, (low, high))
 
     @property
     def enabled(self) -> bool:

@@ -19,11 +19,12 @@ before (``EnvConfig.for_evaluation`` drops it).
 
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import gymnasium as gym
 import numpy as np
 
+from .activity import ACTIVITIES
 from .errors import Exo2DError
 
 RUN_UP_TRIES = 20
@@ -39,13 +40,19 @@ class RunUp(gym.Wrapper):
         lead: the walking policy, observation -> action (a ``TrainedPolicy`` of this env's layout).
         seconds: (low, high) s of the run-up, drawn uniformly with the env's generator.
         label_delay_s: (low, high) s drawn each episode for which, after the activity begins, the policy is
-            still told "walk" (and its mode stays walking's): the HAR label's delay. (0, 0): told at once.
+            still told "walk" (the last leg's activity with ``legs``; its mode stays that one's too): the HAR
+            label's delay. (0, 0): told at once.
         share: the fraction of episodes walked in (drawn each reset); the others start at rest as without it.
+        legs: more of the way after the walk, before the handover: (activity, policy, (low, high) s) legs, each
+            walked by its policy on its activity's ground (laid as ``set_activity`` lays it), told that activity.
+            With ``("stairs_up", climber, (3, 6))`` and the episode's activity "walk", the policy in training
+            starts on the landing after a climb, as the course's third section does.
     """
 
     def __init__(self, env: gym.Env, lead: Callable[[np.ndarray], np.ndarray],
                  seconds: Tuple[float, float] = (1.5, 4.0), label_delay_s: Tuple[float, float] = (0.0, 0.0),
-                 share: float = 1.0) -> None:
+                 share: float = 1.0,
+                 legs: Sequence[Tuple[str, Callable[[np.ndarray], np.ndarray], Tuple[float, float]]] = ()) -> None:
         super().__init__(env)
         base = env.unwrapped
         activity = base.config.activity
@@ -54,9 +61,16 @@ class RunUp(gym.Wrapper):
         low, high = seconds
         if not 0 < low <= high:
             raise Exo2DError(f"RunUp seconds must be (low, high) with 0 < low <= high, got {seconds!r}")
-        if high >= base.config.max_episode_seconds:
-            raise Exo2DError(f"RunUp seconds ({high} s at most) must end before the episode's "
-                             f"{base.config.max_episode_seconds} s")
+        for name, _, (leg_low, leg_high) in legs:
+            if name not in ACTIVITIES:
+                raise Exo2DError(f"RunUp legs: unknown activity {name!r}: expected one of {', '.join(ACTIVITIES)}")
+            if not 0 < leg_low <= leg_high:
+                raise Exo2DError(f"RunUp legs: a leg's seconds must be (low, high) with 0 < low <= high, got "
+                                 f"{(leg_low, leg_high)!r} for {name!r}")
+        longest = high + sum(leg_high for _, _, (_, leg_high) in legs)
+        if longest >= base.config.max_episode_seconds:
+            raise Exo2DError(f"RunUp seconds ({longest:g} s at most, its legs included) must end before the "
+                             f"episode's {base.config.max_episode_seconds} s")
         if not 0 <= label_delay_s[0] <= label_delay_s[1]:
             raise Exo2DError(f"RunUp label_delay_s must be (low, high) with 0 <= low <= high, got {label_delay_s!r}")
         if not 0.0 <= share <= 1.0:
@@ -64,6 +78,7 @@ class RunUp(gym.Wrapper):
         self.lead = lead
         self.share = float(share)
         self.seconds = (float(low), float(high))
+        self.legs = tuple((name, policy, (float(a), float(b))) for name, policy, (a, b) in legs)
         self.label_delay_s = (float(label_delay_s[0]), float(label_delay_s[1]))
         self._tell: Optional[Tuple[float, str]] = None  # (time, activity): when the label is to change
         self.run_up_s = 0.0
@@ -88,28 +103,39 @@ class RunUp(gym.Wrapper):
         for _ in range(RUN_UP_TRIES):
             obs, info = self.env.reset(seed=seed, options={**options, "activity": "walk"})
             seed = None  # a retry goes on with the generator seeded once
-            until = float(base.np_random.uniform(*self.seconds))
-            ended = False
-            while base.time < until - 1e-9:
-                obs, _, terminated, truncated, info = self.env.step(self.lead(obs))
-                if terminated or truncated:
-                    ended = True
+            obs, info, ended = self._follow(self.lead, obs, info, self.seconds)
+            for name, policy, seconds in self.legs:
+                if ended:
                     break
+                base.set_activity(name)
+                obs, info, ended = self._follow(policy, base.observation(), info, seconds)
             if not ended:
                 self.run_up_s, self.run_up_m = base.time, base.distance
                 if activity == "random":
                     choices = base.config.activity.choices
                     activity = choices[int(base.np_random.integers(len(choices)))]
                 delay = float(base.np_random.uniform(*self.label_delay_s)) if self.label_delay_s[1] > 0 else 0.0
-                if delay > 0:
-                    base.set_activity(activity, label="walk")
+                if delay > 0:  # the label still says what the run-up did last
+                    base.set_activity(activity, label=self.legs[-1][0] if self.legs else "walk")
                     self._tell = (base.time + delay, activity)
                 else:
                     base.set_activity(activity)
                     self._tell = None
                 return base.observation(), info
-        raise Exo2DError(f"RunUp: the lead policy's run-up ended early {RUN_UP_TRIES} times in a row "
-                         "(it does not walk in this env)")
+        raise Exo2DError(f"RunUp: the run-up ended early (a fall) {RUN_UP_TRIES} times in a row: the lead policy"
+                         f"{' or a leg' if self.legs else ''} does not walk in this env")
+
+    def _follow(self, policy: Callable[[np.ndarray], np.ndarray], obs: np.ndarray, info: Dict[str, Any],
+                seconds: Tuple[float, float]) -> Tuple[np.ndarray, Dict[str, Any], bool]:
+        """``policy`` walks on for a time drawn from ``seconds``: the last observation and info, and whether the
+        episode ended on the way (a fall)."""
+        base = self.env.unwrapped
+        until = base.time + float(base.np_random.uniform(*seconds))
+        while base.time < until - 1e-9:
+            obs, _, terminated, truncated, info = self.env.step(policy(obs))
+            if terminated or truncated:
+                return obs, info, True
+        return obs, info, False
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -134,8 +160,22 @@ def load_lead(env_config: Any) -> Any:
     return lead
 
 
+def load_legs(env_config: Any) -> Tuple[Tuple[str, Any, Tuple[float, float]], ...]:
+    """``env_config.activity.run_up_legs`` with each leg's policy loaded for that env and checked as the lead is."""
+    from .distill import check_expert
+    from .policies import load_policy
+
+    legs = []
+    for name, folder, seconds in env_config.activity.run_up_legs:
+        policy = load_policy(folder, env_config=env_config)
+        check_expert(name, policy, env_config, who=f"the run-up's {name} policy")
+        legs.append((name, policy, seconds))
+    return tuple(legs)
+
+
 def run_up_env(env: gym.Env, env_config: Any) -> RunUp:
     """``env`` wrapped in the ``RunUp`` its config asks for (``ActivityConfig.run_up_policy``, ``run_up_s``,
-    ``run_up_label_delay_s``)."""
+    ``run_up_label_delay_s``, ``run_up_share``, ``run_up_legs``)."""
     a = env_config.activity
-    return RunUp(env, load_lead(env_config), a.run_up_s, a.run_up_label_delay_s, a.run_up_share)
+    return RunUp(env, load_lead(env_config), a.run_up_s, a.run_up_label_delay_s, a.run_up_share,
+                 load_legs(env_config))

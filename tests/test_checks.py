@@ -24,7 +24,8 @@ from exo2d.terrain import Terrain
 CONFIGS = (ActivityConfig, Emphasis, PDConfig, BodyConfig, CompareConfig, EnvConfig, WindowConfig, HARRewardConfig,
            StreamConfig, PPOConfig, RewardConfig, GaitConfig, Terrain)
 CHECKED_IN_POST_INIT = {("ActivityConfig", "emphasis"), ("ActivityConfig", "gaits"),
-                        ("ActivityConfig", "run_up_policy"), ("PDConfig", "modes"),
+                        ("ActivityConfig", "run_up_policy"), ("ActivityConfig", "run_up_legs"),
+                        ("PDConfig", "modes"),
                         ("CompareConfig", "adaptation_schedule"), ("CompareConfig", "course")}
 """Fields whose rule ties them to a table or another config (checked in ``__post_init__`` instead)."""
 IN_THE_USERS_WORDS = (WindowConfig, CompareConfig, PPOConfig)

@@ -10,7 +10,7 @@ from exo2d.env import Exo2DEnv
 from exo2d.errors import Exo2DError
 from exo2d.policies import load_policy
 from exo2d.presets import PPOConfig, Preset, env_config_from_dict, get_preset
-from exo2d.run_up import RunUp, load_lead
+from exo2d.run_up import RunUp, load_lead, load_legs
 from exo2d.train import make_vec_env, train
 
 
@@ -114,3 +114,39 @@ def test_a_run_up_is_refused_where_it_cannot_work(stairs_config):
                                                                                 stairs_config.body.max_knee_torque + 1))
     with pytest.raises(Exo2DError, match="run-up policy.*another body"):
         load_lead(other_body)
+
+
+def test_legs_after_the_walk_start_the_episode_on_the_landing_after_a_climb(stairs_config):
+    activity = dataclasses.replace(stairs_config.activity, choices=("walk",),
+                                   run_up_legs=(("stairs_up", "har-walk", (2.0, 2.5)),))
+    config = dataclasses.replace(stairs_config, activity=activity, max_episode_seconds=8.0)
+    env = RunUp(Exo2DEnv(config=config), load_lead(config), config.activity.run_up_s, legs=load_legs(config),
+                label_delay_s=(0.3, 0.3))
+    base = env.unwrapped
+    for seed in range(3):
+        env.reset(seed=seed)
+        assert 3.0 <= base.time <= 4.5 + 1e-9
+        assert (base.activity, base.label) == ("walk", "stairs_up")  # the late label still says the climb
+        kinds = [section.kind for section in base.course.sections]
+        assert kinds == ["flat", "stairs_up", "flat"]
+        landing = base.course.sections[-1]
+        assert landing.y0 >= 2 * base.stair_rise_m - 1e-9  # climbed at least two stairs to a level landing
+        assert base.course.height_at(landing.x0 + 1.0) == pytest.approx(landing.y0)
+    with pytest.raises(Exo2DError, match="unknown activity 'stairs'"):
+        RunUp(Exo2DEnv(config=config), load_lead(config), (1.0, 2.0), legs=(("stairs", load_lead(config), (1, 2)),))
+    with pytest.raises(Exo2DError, match=r"its legs included\) must end before the episode's 8.0 s"):
+        RunUp(Exo2DEnv(config=config), load_lead(config), (1.0, 2.0), legs=(("stairs_up", load_lead(config), (1, 6)),))
+
+
+@pytest.mark.parametrize("legs, match", [
+    ((("stairs_up", "har-walk"),), r"each leg is \(activity, policy, \(low, high\) seconds\), got"),
+    ((("stairs", "har-walk", (1, 2)),), "unknown activity 'stairs'"),
+    ((("stairs_up", "", (1, 2)),), "the policy of a leg must be a bundled name or a training folder, got ''"),
+    ((("stairs_up", "har-walk", (2, 1)),), r"a leg.s seconds must be \(low, high\) with 0 < low <= high <= 60, got \(2.0, 1.0\)"),
+    ((("stairs_up", "har-walk", (1, float("nan"))),), "a leg.s seconds must be .* got"),
+])
+def test_a_bad_leg_is_refused_naming_it(legs, match):
+    with pytest.raises(Exo2DError, match=r"ActivityConfig.run_up_legs: " + match):
+        ActivityConfig(activity="walk", run_up_policy="har-walk", run_up_legs=legs)
+    with pytest.raises(Exo2DError, match="run_up_legs follow the walking run-up: set ActivityConfig.run_up_policy"):
+        ActivityConfig(activity="walk", run_up_legs=(("stairs_up", "har-walk", (1, 2)),))
