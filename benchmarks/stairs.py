@@ -2,7 +2,7 @@
 
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
                                 [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]
-                                [--leg ACTIVITY POLICY SECONDS ...]]
+                                [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
 seeds 1000 on) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
@@ -19,6 +19,9 @@ in on flat ground for ``--run-up-s`` seconds, told "walk", then the row's ground
 and distance are then from the handover. Each ``--leg ACTIVITY POLICY SECONDS`` adds a leg to the
 run-up after the walk: POLICY, told ACTIVITY, walks on that activity's ground for SECONDS before the
 handover (``--rows walk --leg stairs_up CLIMBER 4``: MODEL starts on the landing after a climb).
+``--label-delay S`` tells MODEL the row's activity only S seconds after the handover (until then
+what the run-up did last, as a streamed HAR label arrives late: 0.66 s median with 32-sample
+windows, docs/reference/har.md).
 """
 
 from __future__ import annotations
@@ -45,14 +48,18 @@ def main() -> None:
     parser.add_argument("--run-up-s", type=float, default=3.0, help="seconds of the run-up (default 3)")
     parser.add_argument("--leg", nargs=3, action="append", default=[], metavar=("ACTIVITY", "POLICY", "SECONDS"),
                         help="a leg of the run-up after the walk (repeatable; see above)")
+    parser.add_argument("--label-delay", type=float, default=0.0, metavar="S",
+                        help="with --run-up: seconds after the handover before MODEL is told the row (default 0)")
     args = parser.parse_args()
+    if (args.leg or args.label_delay) and not args.run_up:
+        parser.error("--leg and --label-delay go with --run-up")
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
     for model in args.models:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
             if args.run_up:
                 legs = [(name, policy, float(seconds)) for name, policy, seconds in args.leg]
-                walk_in = _walk_in(controller, row, args.run_up, args.run_up_s, config, legs)
+                walk_in = _walk_in(controller, row, args.run_up, args.run_up_s, config, legs, args.label_delay)
                 episodes = [walk_in(config.seed + k) for k in range(args.episodes)]
             else:
                 episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
@@ -68,10 +75,10 @@ def main() -> None:
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
 
 
-def _walk_in(controller, row, lead, seconds, config, legs=()):
+def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0):
     """Episodes of ``row`` walked in by ``lead`` for ``seconds``, then by each of ``legs`` ((activity, policy,
-    seconds)): a function of the seed giving an episode's infos from the handover on, with distance and time
-    counted from it."""
+    seconds)), the row told ``label_delay_s`` after the handover: a function of the seed giving an episode's infos
+    from the handover on, with distance and time counted from it."""
     from exo2d.distill import check_expert
     from exo2d.env import Exo2DEnv
     from exo2d.rollout import run_episode
@@ -86,7 +93,8 @@ def _walk_in(controller, row, lead, seconds, config, legs=()):
         policy = load_policy(folder, env_config=env_config)
         check_expert(name, policy, env_config, who=f"the run-up's {name} policy")
         walkers.append((name, policy, (leg_s, leg_s)))
-    env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds), legs=walkers)
+    env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds), (label_delay_s, label_delay_s),
+                legs=walkers)
 
     def episode(seed):
         infos = run_episode(env, controller.policy, seed=seed).infos
