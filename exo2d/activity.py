@@ -107,7 +107,10 @@ class ActivityConfig:
     period_s: NonNegative = 6.0
     """With "random": seconds between activity changes (0: one activity per episode)."""
     terrain_lead_m: NonNegative = 0.3
-    """An activity change lays its ground this far ahead of the front ankle (m)."""
+    """A change to stairs or a slope lays its ground this far ahead of the front ankle (m)."""
+    level_lead_m: NonNegative = 0.0
+    """A change to level ground (walk, stand) lays it this far ahead of the front ankle (m); 0: from the front foot
+    on, so a walker told "walk" at the top of a climb is on the landing, as the person whose IMU says so is."""
     emphasis: Tuple[Tuple[str, Emphasis], ...] = field(default_factory=_default_emphasis)
     """(activity, Emphasis) pairs: stability for stairs, speed for walking (HAR paper 2.2)."""
     gaits: Tuple[Tuple[str, Tuple[Tuple[str, float], ...]], ...] = ()

@@ -1028,7 +1028,8 @@ class Exo2DEnv(gym.Env):
         """Change the activity now: the ground ahead, the reward emphasis, and what the policy is told.
 
         ``activity`` is the true activity: it lays its terrain from
-        ``activity.terrain_lead_m`` ahead of the front ankle and sets the reward
+        ``activity.terrain_lead_m`` ahead of the front ankle (level ground from
+        ``activity.level_lead_m``, 0: the landing begins under the front foot) and sets the reward
         emphasis. ``label`` is the activity the observation's one-hot shows (a
         HAR prediction); by default the true one. Both accept HAR labels
         ("walking", "sitting_down", ...) as well as env activities.
@@ -1038,9 +1039,12 @@ class Exo2DEnv(gym.Env):
         if not self.config.activity.enabled:
             raise Exo2DError("set_activity() needs an env made with activity=ActivityConfig(activity=...)")
         activity = activity_of_label(activity)
-        if TERRAIN_OF[activity] != self.course.kind:
-            front = max(leg[2][0] for leg in self._state.joints) + self.config.activity.terrain_lead_m
-            self.course.switch(TERRAIN_OF[activity], max(front, self.course.sections[-1].x0 + 1e-3))
+        kind = TERRAIN_OF[activity]
+        if kind != self.course.kind:
+            a = self.config.activity
+            front = max(leg[2][0] for leg in self._state.joints) + (a.level_lead_m if kind == "flat" else
+                                                                     a.terrain_lead_m)
+            self.course.switch(kind, max(front, self.course.sections[-1].x0 + 1e-3))
         self._activity = activity
         self.set_label(label if label is not None else activity)
 

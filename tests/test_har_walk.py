@@ -129,6 +129,22 @@ def test_set_activity_lays_the_new_ground_ahead_of_the_front_foot():
     assert env.activity == "stairs_up" and env.observation()[-4] == 1.0
 
 
+def test_a_change_to_walking_on_the_stairs_lays_the_landing_under_the_front_foot():
+    env = activity_env()
+    env.reset(seed=0)
+    ankle = float(np.max(np.asarray(env.biped.state().joints)[:, 2, 0]))
+    env.course.switch("stairs_up", ankle - 0.75)  # the geometry of a walker partway up the stairs (no step taken)
+    env.set_activity("stairs_up")  # already on them: nothing new laid
+    tread = env.course.height_at(ankle)
+    assert tread > 0 and env.course.height_at(ankle + 0.3) > tread
+    env.set_activity("walk")
+    landing = env.course.sections[-1]
+    assert landing.kind == "flat" and landing.x0 == pytest.approx(ankle)  # level_lead_m: 0
+    assert landing.y0 == pytest.approx(tread) and env.course.height_at(ankle + 1.0) == pytest.approx(tread)
+    env.set_activity("stairs_down")
+    assert env.course.sections[-1].x0 == pytest.approx(ankle + env.config.activity.terrain_lead_m)  # stairs: 0.3 m
+
+
 def test_random_activities_change_every_period():
     env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="random", period_s=1.0), max_episode_seconds=3.5,
                                     fall_height=-5.0, fall_tilt_deg=179.0))  # nothing ends it early
