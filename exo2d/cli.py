@@ -342,7 +342,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
               f"{episodes} (a quick check; unset {fast_path.VARIABLE} for the full comparison)", file=sys.stderr)
         episodes = fast_path.EPISODES
     config = CompareConfig(episodes=episodes, seconds=args.seconds, seed=args.seed, stair_rise_m=args.stair_rise,
-                           stair_run_m=args.stair_run, slope_deg=args.slope)
+                           stair_run_m=args.stair_run, slope_deg=args.slope, hop_s=args.hop or None,
+                           votes=args.votes)
     controllers = load_controllers(args.rl, args.har_rl)
     model = HARModel.load(args.har or bundled_har_model())
     progress = None if args.json else (lambda line: print(line, file=sys.stderr))
@@ -515,6 +516,10 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--stair-run", type=float, default=0.30, metavar="M", help="tread of "
                                                                                     "each stair (default: 0.30)")
     compare.add_argument("--slope", type=float, default=10.0, metavar="DEG", help="incline of the slopes (default: 10)")
+    compare.add_argument("--hop", type=_seconds_or_zero, default=0.0,
+                         help="stream the HAR label: classify the latest window every HOP seconds (default 0: once "
+                              "per window step, as the paper)")
+    compare.add_argument("--votes", type=_positive_int, default=3, help="with --hop: majority of the last N labels")
     compare.add_argument("--out", metavar="FILE.md", help="also write the Markdown tables here")
     compare.add_argument("--json", action="store_true", help="print the rows as JSON instead of tables")
     compare.set_defaults(func=_cmd_compare)

@@ -47,6 +47,7 @@ from .imu import TRANSITION_SCHEDULE
 
 if TYPE_CHECKING:  # pragma: no cover
     from .env import EnvConfig
+    from .har_stream import StreamConfig
 
 GAIT_KEYS = ("step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction", "flight_fraction",
              "step_through")
@@ -91,6 +92,12 @@ class CompareConfig:
     """Band around the final stability margin that counts as settled (cm)."""
     final_s: Positive = 3.0
     """The final level is the mean over the last this many seconds (s)."""
+    hop_s: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="s")] = None
+    """Stream the HAR label: classify the latest window every this many seconds, the majority of the last ``votes``
+    (``exo2d.har_stream``; a 32-sample window then tells a change in about 0.7 s); None: one label per window
+    step, as the HAR paper (1.28 s apart with its 128-sample windows)."""
+    votes: Annotated[int, Number(whole=True, ge=1, le=100)] = 3
+    """With ``hop_s``: the label told is the majority of the last this many."""
 
     def __post_init__(self) -> None:
         _check_schedule("adaptation_schedule", self.adaptation_schedule, least=2)  # it needs a change
@@ -98,7 +105,17 @@ class CompareConfig:
         validate(self, says={**{name: name for name in ("episodes", "seconds", "seed")},
                              "stair_rise_m": "the stair rise "
                                              "(--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
-                             "slope_deg": "the slope (--slope)"})
+                             "slope_deg": "the slope (--slope)", "hop_s": "the hop (--hop)",
+                             "votes": "the votes (--votes)"})
+
+    @property
+    def stream(self) -> Optional["StreamConfig"]:
+        """The ``StreamConfig`` of ``hop_s`` and ``votes``; None without streaming."""
+        if self.hop_s is None:
+            return None
+        from .har_stream import StreamConfig
+
+        return StreamConfig(hop_s=self.hop_s, votes=self.votes)
 
 
 def _check_schedule(name: str, schedule: Tuple[Tuple[str, float], ...], least: int) -> None:
@@ -200,7 +217,7 @@ def _run(controller: Controller, activity: str, seconds: float, seed: int, confi
 
     env: Any = Exo2DEnv(config=_evaluation_config(controller.env_values, activity, controller.told, seconds, config))
     if recording is not None:
-        env = HARInTheLoop(env, recording, har_model, labels=labels)
+        env = HARInTheLoop(env, recording, har_model, labels=labels, stream=config.stream)
     episode = run_episode(env, controller.policy, seed=seed)
     return episode.infos, list(getattr(env, "events", []))
 
@@ -428,4 +445,7 @@ def markdown_tables(result: Dict[str, Any]) -> str:
                   f"{c['seed']}-{c['seed'] + c['episodes'] - 1}); "
               "mean ± standard deviation over episodes; step length SI: the symmetry index of the left and right "
               "step lengths (0 % symmetric, 200 % a step-to gait), footfalls pooled over the episodes."]
+    if c.get("hop_s"):
+        lines[-1] += (f" The HAR label streamed: the latest window classified every {c['hop_s']:g} s, the majority "
+                      f"of the last {c['votes']} told.")
     return "\n".join(lines)

@@ -495,6 +495,31 @@ def test_the_course_counts_each_fall_in_the_section_it_came_in():
     assert "| pd | 2/2 | 0 / 2 |" in text
 
 
+def test_compare_can_stream_the_har_label_every_hop():
+    """Real physics and the shipped SVM: a label every window step (1.28 s), or streamed every 0.2 s."""
+    from dataclasses import asdict
+
+    from exo2d.compare import CompareConfig, _har_model_or_bundled, _run, load_controllers, markdown_tables
+    from exo2d.imu import schedule_recording
+
+    pd, model = load_controllers()[0], _har_model_or_bundled(None)
+    gaps = {}
+    for hop in (None, 0.2):
+        config = CompareConfig(hop_s=hop, votes=1)
+        recording = schedule_recording((("walking", 8.0),), subject=7, seed=1000)
+        infos, events = _run(pd, "walk", 5.0, 1000, config, recording, model, labels="har")
+        times = np.array([event.time_s for event in events])
+        assert times[0] >= model.windows.seconds - 0.05  # never before the first window is complete
+        gaps[hop] = np.diff(times)
+        assert {i["told_activity"] for i in infos[-10:]} == {"walk"}
+    assert gaps[None] == pytest.approx(1.28, abs=0.04) and gaps[0.2] == pytest.approx(0.2, abs=0.04)
+    assert CompareConfig(hop_s=0.2, votes=3).stream.votes == 3 and CompareConfig().stream is None
+    text = markdown_tables({"rows": [], "adaptation": [], "config": asdict(CompareConfig(hop_s=0.2))})
+    assert "The HAR label streamed: the latest window classified every 0.2 s, the majority of the last 3" in text
+    with pytest.raises(Exo2DError, match=r"the hop \(--hop\) must be"):
+        CompareConfig(hop_s=-1.0)
+
+
 @pytest.mark.parametrize("course, message", [
     ((), r"CompareConfig.course must list at least 1 \(HAR label, seconds\) pair"),
     ((("flying", 3.0),), r"CompareConfig.course\[0\] must be \(HAR label, seconds\) with a label of walking, "),
