@@ -180,7 +180,7 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     if not (isinstance(period_s, (int, float)) and period_s >= 0):
         raise Exo2DError(f"mixed_env: period_s must be a number >= 0 (s), got {period_s!r}")
     values["activity"].update(activity="random", in_observation=True, choices=list(names), period_s=float(period_s),
-                              gaits=modes)
+                              gaits=modes, run_up_policy=None, run_up_legs=[])  # the walk expert's run-ups stay its own
     if mode_blend_s is not None:
         values["activity"]["mode_blend_s"] = mode_blend_s
     values["terrain"].update(step_run_m=run_m, step_rise_range_m=list(rise_range_m), step_rise_increment_m=None,

@@ -187,7 +187,7 @@ class EnvConfig:
         return dataclasses.replace(self, terrain=dataclasses.replace(self.terrain, step_rise_range_m=None,
                                                                      step_rise_increment_m=None,
                                                                      slope_range_deg=None),
-                                   activity=dataclasses.replace(self.activity, run_up_policy=None),
+                                   activity=dataclasses.replace(self.activity, run_up_policy=None, run_up_legs=()),
                                    min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None)
 
     @property

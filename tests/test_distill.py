@@ -155,3 +155,23 @@ def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terra
     assert mixed_env(experts, mode_blend_s=0.2).activity.mode_blend_s == 0.2
     with pytest.raises(ValueError, match="mode_blend_s"):
         mixed_env(experts, mode_blend_s=-1.0)
+
+
+def test_a_walk_expert_trained_with_run_ups_gives_a_student_env_without_them(tmp_path):
+    import shutil
+
+    from exo2d.distill import mixed_env
+    from exo2d.policies import PRESET_FILE
+
+    walker = tmp_path / "walk-on-landings"
+    shutil.copytree(load_policy("har-walk").folder, walker)
+    preset = json.loads((walker / PRESET_FILE).read_text())
+    env = preset.get("env", preset)
+    env["activity"].update(run_up_policy="har-walk", run_up_legs=[["stairs_up", "har-walk", [2.0, 5.0]]])
+    (walker / PRESET_FILE).write_text(json.dumps(preset))
+    assert load_policy(str(walker)).env_config.activity.run_up_legs  # trained so
+    experts = {"walk": str(walker), "stairs_up": "har-walk", "stairs_down": "har-walk", "slope": "har-walk"}
+    student = mixed_env(experts)
+    assert student.activity.run_up_policy is None and student.activity.run_up_legs == ()
+    evaluation = load_policy(str(walker)).env_config.for_evaluation().activity
+    assert evaluation.run_up_policy is None and evaluation.run_up_legs == ()
