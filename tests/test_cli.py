@@ -254,3 +254,9 @@ def test_distill_writes_a_student_and_refuses_bad_input_in_one_line(tmp_path):
     assert again.returncode == 2 and "already holds a policy" in again.stderr
     result = run("evaluate", str(out), "--seconds", "1")
     assert result.returncode == 0, result.stderr
+
+
+def test_compare_refuses_a_hop_it_cannot_stream_in_one_line():
+    result = run("compare", "--hop", "20", "--episodes", "1")
+    assert result.returncode != 0 and result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
+    assert "the hop (--hop) must be" in result.stderr and "got 20.0" in result.stderr, result.stderr
