@@ -2,7 +2,8 @@
 
     python benchmarks/distill_terrains.py --walk RUN --stairs-up RUN --stairs-down RUN --slope RUN
         --out DIR [--iterations 6] [--steps 60000] [--epochs 20] [--seed 0]
-        [--rise-range 0.12,0.18] [--slope-range 10] [--period 0] [--mode-blend S] [--episodes 30]
+        [--rise-range 0.12,0.18] [--slope-range 10] [--period 0] [--mode-blend S] [--first-label S]
+        [--episodes 30]
 
 The student's env is ``exo2d.distill.mixed_env``: the walk expert's with every activity in the draw (one an
 episode, or with ``--period`` a new one every that many seconds), the stairs-up and stairs-down experts' gait
@@ -45,6 +46,8 @@ def main() -> None:
                                                                    "episode)")
     parser.add_argument("--mode-blend", type=float, help="ActivityConfig.mode_blend_s of the student's env "
                                                           "(default: the walk expert's)")
+    parser.add_argument("--first-label", type=float, default=0.0, help="each episode starts told walk for this "
+                                                                        "long (s; ActivityConfig.first_label_s)")
     parser.add_argument("--episodes", type=int, default=30)
     args = parser.parse_args()
     experts = {"walk": args.walk, "stairs_up": args.stairs_up, "stairs_down": args.stairs_down, "slope": args.slope}
@@ -53,7 +56,7 @@ def main() -> None:
                            seed=args.seed)
     started = time.perf_counter()
     env_config = mixed_env(experts, rise, slope_deg=args.slope_range, period_s=args.period,
-                           mode_blend_s=args.mode_blend)
+                           mode_blend_s=args.mode_blend, first_label_s=args.first_label)
     result = distill(experts, env_config, Path(args.out), config=config, progress=lambda line: print(line, flush=True))
     print(f"distilled in {(time.perf_counter() - started) / 60:.1f} min into {result.folder}"
           + (" (interrupted)" if result.interrupted else ""), flush=True)

@@ -117,6 +117,10 @@ class ActivityConfig:
     """The reference gait each activity label selects, as an exoskeleton's modes do: (activity, ((GaitConfig
     field, value), ...)) pairs on top of the env's gait; an activity not named keeps the walking reference.
     The label picks it (what the controller is told), not the true activity: a wrong label, a wrong mode."""
+    first_label_s: NonNegative = 0.0
+    """Each episode starts told "walk" for this long (s), then the activity, as a HAR label arrives only when its
+    first window is complete (0.64 s with 32 samples at 50 Hz); 0: told at once. A ``reset`` told a label, or an
+    IMU schedule, says for itself."""
     mode_blend_s: NonNegative = 1.0
     """Seconds over which a newly selected mode's reference replaces the one in use (0: at once)."""
     run_up_policy: Optional[str] = None

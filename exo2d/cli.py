@@ -151,7 +151,7 @@ def _cmd_distill(args: argparse.Namespace) -> int:
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed)
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
-                           mode_blend_s=args.mode_blend)
+                           mode_blend_s=args.mode_blend, first_label_s=args.first_label)
     print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
           "(Ctrl-C writes the student so far)")
     result = distill(experts, env_config, args.out, start_from=args.start_from, config=config,
@@ -425,6 +425,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="a new activity every SECONDS within an episode (default: 0, one an episode)")
     distill.add_argument("--mode-blend", type=_seconds_or_zero, metavar="SECONDS",
                          help="how fast a new label's mode blends in (default: as the walk expert's env)")
+    distill.add_argument("--first-label", type=_seconds_or_zero, default=0.0, metavar="SECONDS",
+                         help="each episode starts told walk for SECONDS, as before a HAR model's first window "
+                              "(default: 0)")
     distill.set_defaults(func=_cmd_distill)
 
     evaluate = sub.add_parser("evaluate", help="measure a policy's gait", description=trust)

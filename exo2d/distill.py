@@ -152,13 +152,16 @@ def _write_student(folder: Path, start: Any, policy: Any, env_config: Any, recor
 
 
 def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.12, 0.18), run_m: float = 0.3,
-              slope_deg: float = 10.0, period_s: float = 0.0, mode_blend_s: Optional[float] = None) -> Any:
+              slope_deg: float = 10.0, period_s: float = 0.0, mode_blend_s: Optional[float] = None,
+              first_label_s: float = 0.0) -> Any:
     """A student's env for ``experts`` (walk, stairs_up, stairs_down, slope): the walk expert's env with every
     activity in the draw, each stairs expert's mode for its label, stairs of ``run_m`` tread drawn from
     ``rise_range_m`` each episode, and slopes from -``slope_deg`` to +``slope_deg``. ``period_s`` 0: one
     activity an episode; else a new one every ``period_s`` seconds, its ground laid ahead of the walker (the
     changes of the transition course). ``mode_blend_s`` (None: the walk expert's) is how fast a new label's mode
-    blends in (``ActivityConfig.mode_blend_s``): that of experts trained walked in with a short blend."""
+    blends in (``ActivityConfig.mode_blend_s``): that of experts trained walked in with a short blend.
+    ``first_label_s`` (``ActivityConfig.first_label_s``): each episode starts told "walk" for this long, as in
+    ``exo2d compare`` before the HAR model's first window is in; the walk expert teaches until then."""
     from .policies import PRESET_FILE, resolve
     from .presets import env_config_from_dict
 
@@ -183,6 +186,7 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
                               gaits=modes, run_up_policy=None, run_up_legs=[])  # the walk expert's run-ups stay its own
     if mode_blend_s is not None:
         values["activity"]["mode_blend_s"] = mode_blend_s
+    values["activity"]["first_label_s"] = first_label_s
     values["terrain"].update(step_run_m=run_m, step_rise_range_m=list(rise_range_m), step_rise_increment_m=None,
                              slope_deg=slope_deg, slope_range_deg=[-slope_deg, slope_deg])
     return env_config_from_dict(values)

@@ -552,6 +552,7 @@ class Exo2DEnv(gym.Env):
         angles = self.np_random.uniform(-noise, noise, size=6)
         angles[[1, 4]] = -np.abs(angles[[1, 4]])  # knees cannot hyperextend
         self._activity = self._label = None
+        self._first_label_at: Optional[float] = None  # when the first label is told (ActivityConfig.first_label_s)
         self._next_activity_s = math.inf
         terrain = c.terrain
         if c.activity.enabled:
@@ -563,6 +564,8 @@ class Exo2DEnv(gym.Env):
             first = activity_of_label(first if first is not None else c.activity.activity)
             label = (options or {}).get("label")
             self._activity, self._label = first, activity_of_label(label) if label is not None else first
+            if label is None and c.activity.first_label_s > 0:  # told "walk" until the first HAR window is in
+                self._label, self._first_label_at = "walk", c.activity.first_label_s
             terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
         elif options and (options.get("activity") is not None or options.get("label") is not None):
             raise Exo2DError("reset(options={'activity': ..., 'label': ...}) needs an env made with "
@@ -1014,8 +1017,11 @@ class Exo2DEnv(gym.Env):
                 self.set_activity(activity, label=label)
             elif label != self._label:
                 self.set_label(label)
-        elif self._time >= self._next_activity_s - 1e-9:
-            self._draw_next_activity()
+        else:
+            if self._first_label_at is not None and self._time >= self._first_label_at - 1e-9:
+                self.set_label(self._activity)
+            if self._time >= self._next_activity_s - 1e-9:
+                self._draw_next_activity()
 
     def _draw_next_activity(self) -> None:
         """With "random" activities: draw the next one (a different one when there is a choice)."""
@@ -1053,6 +1059,7 @@ class Exo2DEnv(gym.Env):
         if not self.config.activity.enabled:
             raise Exo2DError("set_label() needs an env made with activity=ActivityConfig(activity=...)")
         self._label = activity_of_label(label)
+        self._first_label_at = None  # told now: a first label still to come is overtaken
         self._select_reference()
         if self.biped is not None and self.config.activity.one_hot:
             self._last_obs = self._observation()

@@ -791,3 +791,28 @@ def test_row_config_puts_a_trained_policy_on_a_comparison_row():
     assert (modes.gaits, modes.mode_blend_s) == (STAIR_MODE, 0.2)  # its modes go with it, and their blend
     with pytest.raises(Exo2DError, match="unknown comparison row 'stairs'"):
         row_config(told, "stairs")
+
+
+def test_an_episode_can_start_told_walk_until_the_first_har_window_is_in():
+    config = EnvConfig(activity=ActivityConfig(activity="stairs_up", first_label_s=0.5), fall_height=-5.0,
+                       fall_tilt_deg=179.0)
+    env = Exo2DEnv(config=config)
+    obs, _ = env.reset(seed=0)
+    walk = list(env.observation_names).index("activity_walk")
+    assert (env.activity, env.label, obs[walk]) == ("stairs_up", "walk", 1.0)
+    told = []
+    for _ in range(30):
+        obs, _, _, _, _ = env.step(np.zeros(6))
+        told.append((round(env.time, 3), env.label, obs[walk]))
+    first = next(t for t, label, _ in told if label == "stairs_up")
+    assert first == pytest.approx(0.5, abs=1.0 / config.control_hz)
+    assert all(label == "stairs_up" and shown == 0.0 for t, label, shown in told if t >= first)
+    env.reset(seed=1, options={"label": "slope"})  # told a label: it says for itself
+    for _ in range(20):
+        env.step(np.zeros(6))
+    assert env.label == "slope"
+    env.reset(seed=2)
+    env.set_label("stairs_down")  # a label told before the first is in overtakes it
+    for _ in range(20):
+        env.step(np.zeros(6))
+    assert env.label == "stairs_down"
