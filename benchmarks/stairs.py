@@ -79,22 +79,15 @@ def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0)
     """Episodes of ``row`` walked in by ``lead`` for ``seconds``, then by each of ``legs`` ((activity, policy,
     seconds)), the row told ``label_delay_s`` after the handover: a function of the seed giving an episode's infos
     from the handover on, with distance and time counted from it."""
-    from exo2d.distill import check_expert
     from exo2d.env import Exo2DEnv
     from exo2d.rollout import run_episode
-    from exo2d.run_up import RunUp
+    from exo2d.run_up import RunUp, load_lead, load_legs
 
     run_up_s = seconds + sum(leg_s for _, _, leg_s in legs)
     env_config = _evaluation_config(controller.env_values, row, controller.told, 10.0 + run_up_s, config)
-    walker = load_policy(lead, env_config=env_config)
-    check_expert("walk", walker, env_config, who="the run-up policy")
-    walkers = []
-    for name, folder, leg_s in legs:
-        policy = load_policy(folder, env_config=env_config)
-        check_expert(name, policy, env_config, who=f"the run-up's {name} policy")
-        walkers.append((name, policy, (leg_s, leg_s)))
-    env = RunUp(Exo2DEnv(config=env_config), walker, (seconds, seconds), (label_delay_s, label_delay_s),
-                legs=walkers)
+    walkers = load_legs(env_config, [(name, folder, (leg_s, leg_s)) for name, folder, leg_s in legs])
+    env = RunUp(Exo2DEnv(config=env_config), load_lead(env_config, lead), (seconds, seconds),
+                (label_delay_s, label_delay_s), legs=walkers)
 
     def episode(seed):
         infos = run_episode(env, controller.policy, seed=seed).infos

@@ -149,28 +149,30 @@ class RunUp(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def load_lead(env_config: Any) -> Any:
-    """``env_config.activity.run_up_policy`` loaded for that env, refused (naming the setting) if its actions
-    would mean something else there."""
+def load_lead(env_config: Any, lead: Optional[str] = None) -> Any:
+    """``lead`` (default ``env_config.activity.run_up_policy``) loaded for that env, refused (naming the setting)
+    if its actions would mean something else there."""
     from .distill import check_expert
     from .policies import load_policy
 
-    lead = load_policy(env_config.activity.run_up_policy, env_config=env_config)
-    check_expert("walk", lead, env_config, who="the run-up policy")
-    return lead
+    policy = load_policy(lead or env_config.activity.run_up_policy, env_config=env_config)
+    check_expert("walk", policy, env_config, who="the run-up policy")
+    return policy
 
 
-def load_legs(env_config: Any) -> Tuple[Tuple[str, Any, Tuple[float, float]], ...]:
-    """``env_config.activity.run_up_legs`` with each leg's policy loaded for that env and checked as the lead is."""
+def load_legs(env_config: Any, legs: Optional[Sequence[Tuple[str, str, Tuple[float, float]]]] = None
+              ) -> Tuple[Tuple[str, Any, Tuple[float, float]], ...]:
+    """``legs`` (default ``env_config.activity.run_up_legs``) with each leg's policy loaded for that env and checked
+    as the lead is."""
     from .distill import check_expert
     from .policies import load_policy
 
-    legs = []
-    for name, folder, seconds in env_config.activity.run_up_legs:
+    loaded = []
+    for name, folder, seconds in (env_config.activity.run_up_legs if legs is None else legs):
         policy = load_policy(folder, env_config=env_config)
         check_expert(name, policy, env_config, who=f"the run-up's {name} policy")
-        legs.append((name, policy, seconds))
-    return tuple(legs)
+        loaded.append((name, policy, seconds))
+    return tuple(loaded)
 
 
 def run_up_env(env: gym.Env, env_config: Any) -> RunUp:
