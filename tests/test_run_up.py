@@ -132,6 +132,8 @@ def test_legs_after_the_walk_start_the_episode_on_the_landing_after_a_climb(stai
         landing = base.course.sections[-1]
         assert landing.y0 >= 2 * base.stair_rise_m - 1e-9  # climbed at least two stairs to a level landing
         assert base.course.height_at(landing.x0 + 1.0) == pytest.approx(landing.y0)
+    (name, climber, seconds), = load_legs(stairs_config, [("stairs_up", "har-walk", (1.0, 1.0))])  # given, not set
+    assert (name, seconds, climber.folder) == ("stairs_up", (1.0, 1.0), load_lead(stairs_config, "har-walk").folder)
     with pytest.raises(Exo2DError, match="unknown activity 'stairs'"):
         RunUp(Exo2DEnv(config=config), load_lead(config), (1.0, 2.0), legs=(("stairs", load_lead(config), (1, 2)),))
     with pytest.raises(Exo2DError, match=r"its legs included\) must end before the episode's 8.0 s"):
