@@ -552,7 +552,7 @@ class Exo2DEnv(gym.Env):
         angles = self.np_random.uniform(-noise, noise, size=6)
         angles[[1, 4]] = -np.abs(angles[[1, 4]])  # knees cannot hyperextend
         self._activity = self._label = None
-        self._first_label_at: Optional[float] = None  # when the first label is told (ActivityConfig.first_label_s)
+        self._pending_label: Optional[Tuple[float, str]] = None  # (time, label) still to be told: tell_label_at
         self._next_activity_s = math.inf
         terrain = c.terrain
         if c.activity.enabled:
@@ -565,7 +565,7 @@ class Exo2DEnv(gym.Env):
             label = (options or {}).get("label")
             self._activity, self._label = first, activity_of_label(label) if label is not None else first
             if label is None and c.activity.first_label_s > 0:  # told "walk" until the first HAR window is in
-                self._label, self._first_label_at = "walk", c.activity.first_label_s
+                self._label, self._pending_label = "walk", (c.activity.first_label_s, first)
             terrain = dataclasses.replace(terrain, kind=TERRAIN_OF[first])
         elif options and (options.get("activity") is not None or options.get("label") is not None):
             raise Exo2DError("reset(options={'activity': ..., 'label': ...}) needs an env made with "
@@ -1018,8 +1018,8 @@ class Exo2DEnv(gym.Env):
             elif label != self._label:
                 self.set_label(label)
         else:
-            if self._first_label_at is not None and self._time >= self._first_label_at - 1e-9:
-                self.set_label(self._activity)
+            if self._pending_label is not None and self._time >= self._pending_label[0] - 1e-9:
+                self.set_label(self._pending_label[1])
             if self._time >= self._next_activity_s - 1e-9:
                 self._draw_next_activity()
 
@@ -1059,10 +1059,17 @@ class Exo2DEnv(gym.Env):
         if not self.config.activity.enabled:
             raise Exo2DError("set_label() needs an env made with activity=ActivityConfig(activity=...)")
         self._label = activity_of_label(label)
-        self._first_label_at = None  # told now: a first label still to come is overtaken
+        self._pending_label = None  # told now: a label still to come is overtaken
         self._select_reference()
         if self.biped is not None and self.config.activity.one_hot:
             self._last_obs = self._observation()
+
+    def tell_label_at(self, time_s: float, label: str) -> None:
+        """Tell ``label`` from episode time ``time_s`` on, as a HAR label that arrives late does: the first step
+        ending at or after it shows it. A label set before then (``set_label``, ``set_activity``) overtakes it."""
+        if not self.config.activity.enabled:
+            raise Exo2DError("tell_label_at() needs an env made with activity=ActivityConfig(activity=...)")
+        self._pending_label = (float(time_s), activity_of_label(label))
 
     def observation(self) -> np.ndarray:
         """The latest observation; after ``set_label`` or ``set_activity`` it already shows the new label."""

@@ -80,7 +80,6 @@ class RunUp(gym.Wrapper):
         self.seconds = (float(low), float(high))
         self.legs = tuple((name, policy, (float(a), float(b))) for name, policy, (a, b) in legs)
         self.label_delay_s = (float(label_delay_s[0]), float(label_delay_s[1]))
-        self._tell: Optional[Tuple[float, str]] = None  # (time, activity): when the label is to change
         self.run_up_s = 0.0
         """The last reset's run-up (s)."""
         self.run_up_m = 0.0
@@ -97,7 +96,7 @@ class RunUp(gym.Wrapper):
             self.env.reset(seed=seed)  # seeds the generator that draws whether this one is walked in
             seed = None
             if base.np_random.uniform() >= self.share:
-                self._tell, self.run_up_s, self.run_up_m = None, 0.0, 0.0
+                self.run_up_s, self.run_up_m = 0.0, 0.0
                 start = {**options, "activity": activity} if activity != "random" else options
                 return self.env.reset(options=start or None)
         for _ in range(RUN_UP_TRIES):
@@ -117,10 +116,9 @@ class RunUp(gym.Wrapper):
                 delay = float(base.np_random.uniform(*self.label_delay_s)) if self.label_delay_s[1] > 0 else 0.0
                 if delay > 0:  # the label still says what the run-up did last
                     base.set_activity(activity, label=self.legs[-1][0] if self.legs else "walk")
-                    self._tell = (base.time + delay, activity)
+                    base.tell_label_at(base.time + delay, activity)
                 else:
                     base.set_activity(activity)
-                    self._tell = None
                 return base.observation(), info
         raise Exo2DError(f"RunUp: the run-up ended early (a fall) {RUN_UP_TRIES} times in a row: the lead policy"
                          f"{' or a leg' if self.legs else ''} does not walk in this env")
@@ -136,17 +134,6 @@ class RunUp(gym.Wrapper):
             if terminated or truncated:
                 return obs, info, True
         return obs, info, False
-
-    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        base = self.env.unwrapped
-        if self._tell is not None and base.time >= self._tell[0] - 1e-9:
-            base.set_label(self._tell[1])  # the label arrives: the next observation (this one) shows it
-            self._tell = None
-            obs = base.observation()
-            if "activity_label" in info:
-                info["activity_label"] = base.label
-        return obs, reward, terminated, truncated, info
 
 
 def load_lead(env_config: Any, lead: Optional[str] = None) -> Any:

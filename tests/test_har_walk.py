@@ -816,3 +816,9 @@ def test_an_episode_can_start_told_walk_until_the_first_har_window_is_in():
     for _ in range(20):
         env.step(np.zeros(6))
     assert env.label == "stairs_down"
+    env.tell_label_at(env.time + 0.2, "slope")  # any label can be told late
+    env.step(np.zeros(6))
+    assert env.label == "stairs_down"
+    for _ in range(6):
+        obs, _, _, _, info = env.step(np.zeros(6))
+    assert env.label == "slope" and info["activity_label"] == "slope"
