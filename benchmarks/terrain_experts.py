@@ -1,0 +1,205 @@
+"""Train one seed's terrain experts, the whole chain of docs/reference/training.md, in one command that resumes.
+
+    python benchmarks/terrain_experts.py [--seed 0] [--out runs/experts] [--chains slope,up,down,landing]
+        [--through STAGE] [--list]
+
+The stairs issue's experts each stand on a chain of 900k-step stages, every stage ``exo2d train --preset
+har-walk --init-from PREVIOUS`` with its own ``--set`` settings. The training reference described them stage by
+stage; this script is that description as code, so that one command rebuilds them:
+
+- ``slope``: the slope expert (it is also the students' walk): 900k steps from the bundled ``walk`` on slopes
+  of -10 to +10 degrees;
+- ``up``: the stairs-up expert, the tread mode, pace and clock's rate: 1.8M steps from ``walk`` on the adaptive
+  2-16 cm curriculum, 900k on 4-16 cm, then three stages walked in by the slope expert on 10-18 cm (the 0.2 s
+  blend; the third with half the starts at rest), then the compare's start (run-ups of 0.5-1.0 s, the stairs
+  laid 0.7 m ahead, half the starts at rest);
+- ``down``: the stairs-down expert, one tread a step: 1.8M from ``walk`` on 2-16 cm (speed capped at 0.6 m/s),
+  900k on 4-16, 900k on 12-18, two stages of 900k with the cap at 0.4 m/s, then short run-ups (0.3-1.2 s,
+  half at rest) and the compare's start;
+- ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
+  expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
+
+Each stage trains into ``OUT/seedS/STAGE``. A stage already trained to its steps is skipped, one cut short
+(Ctrl-C, SIGTERM, a lost session) resumes, so the command can be run again until it prints its last stage.
+``--list`` prints every stage as the ``exo2d train`` command it is, and trains nothing. Each stage prints its
+wall time. One training uses one core: run two chains in two processes (``--chains up`` beside ``--chains
+slope,down``); ``up`` and ``down`` wait for nothing but the slope expert, ``landing`` needs ``up`` done.
+Measure an expert with ``benchmarks/stairs.py``, distil them with ``benchmarks/distill_terrains.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, NamedTuple, Optional
+
+from exo2d.activity import ActivityConfig
+from exo2d.shaping import STAIRS_UP_TREAD_GAIT
+
+UP_PACE_MPS = 0.55
+"""Stairs up earns no more reward above this: one 30 cm tread a step at about 1.8 steps a second."""
+DOWN_CAPS_MPS = (0.6, 0.4)
+"""The stairs-down cap of the first three down stages, and of the rest (0.4 took 15 cm falls from 40 % to 17 %)."""
+STAIRS_DOWN_GAIT = (("hip_swing_deg", 10.0),)
+"""The stairs-down mode: the walk's reference with a one-tread step."""
+COMMON = ("terrain.step_run_m=0.3", "memory_steps=[1,2,4,8,16]", "body.max_ankle_torque=60",
+          "clock_rate_action=0.5")
+"""Every stage: 30 cm treads, the frame-stack memory, the 60 N m ankle, the clock's rate as a seventh action."""
+
+
+class Stage(NamedTuple):
+    name: str
+    """Its folder under OUT/seedS."""
+    init: str
+    """The stage it starts from, or a bundled policy."""
+    steps: int
+    settings: tuple
+    """Its ``--set`` strings beyond COMMON ({slope} and {climber} stand for those stages' folders)."""
+
+
+def _emphasis(caps: Dict[str, float]) -> str:
+    rows = [[name, {**dataclasses.asdict(e), **({"speed_cap_mps": caps[name]} if name in caps else {})}]
+            for name, e in ActivityConfig().emphasis]
+    return f"activity.emphasis={json.dumps(rows)}"
+
+
+def _gaits(**modes) -> str:
+    return f"activity.gaits={json.dumps([[name, [list(f) for f in fields]] for name, fields in modes.items()])}"
+
+
+def _adaptive(low: float, high: float) -> tuple:
+    return (f"terrain.step_rise_range_m=[{low},{high}]", "terrain.step_rise_increment_m=0.01")
+
+
+UP = ('activity.choices=["stairs_up"]', _gaits(stairs_up=STAIRS_UP_TREAD_GAIT), _emphasis({"stairs_up": UP_PACE_MPS}))
+WALKED_IN = ("activity.run_up_policy={slope}", "activity.mode_blend_s=0.2")
+COMPARE_START = ("activity.run_up_s=[0.5,1.0]", "activity.terrain_lead_m=0.7", "activity.run_up_share=0.5")
+
+
+def _down(cap: float) -> tuple:
+    return ('activity.choices=["stairs_down"]', _gaits(stairs_down=STAIRS_DOWN_GAIT), _emphasis({"stairs_down": cap}))
+
+
+CHAINS: Dict[str, List[Stage]] = {
+    "slope": [Stage("slope", "walk", 900_000, ('activity.choices=["slope"]', "terrain.slope_range_deg=[-10,10]"))],
+    "up": [
+        Stage("up-1", "walk", 1_800_000, UP + _adaptive(0.02, 0.16)),
+        Stage("up-2", "up-1", 900_000, UP + _adaptive(0.04, 0.16)),
+        Stage("up-3", "up-2", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN),
+        Stage("up-4", "up-3", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN),
+        Stage("up-5", "up-4", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN + ("activity.run_up_share=0.5",)),
+        Stage("up-6", "up-5", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN + COMPARE_START),
+    ],
+    "down": [
+        Stage("down-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0]) + _adaptive(0.02, 0.16)),
+        Stage("down-2", "down-1", 900_000, _down(DOWN_CAPS_MPS[0]) + _adaptive(0.04, 0.16)),
+        Stage("down-3", "down-2", 900_000, _down(DOWN_CAPS_MPS[0]) + _adaptive(0.12, 0.18)),
+        Stage("down-4", "down-3", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18)),
+        Stage("down-5", "down-4", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18)),
+        Stage("down-6", "down-5", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18) + WALKED_IN
+              + ("activity.run_up_s=[0.3,1.2]", "activity.run_up_share=0.5")),
+        Stage("down-7", "down-6", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18) + WALKED_IN
+              + COMPARE_START),
+    ],
+    "landing": [
+        Stage(f"landing-{i}", init, 900_000,
+              ('activity.choices=["walk"]', "terrain.step_rise_range_m=[0.12,0.18]",
+               _gaits(stairs_up=STAIRS_UP_TREAD_GAIT), _emphasis({"stairs_up": UP_PACE_MPS})) + WALKED_IN
+              + ('activity.run_up_legs=[["stairs_up", "{climber}", [2.0, 5.0]]]', "activity.run_up_share=0.5"))
+        for i, init in ((1, "slope"), (2, "landing-1"))
+    ],
+}
+CLIMBER = "up-5"
+"""The stairs-up expert that climbs before the landing (walked in, half the starts at rest)."""
+
+
+def folder_of(root: Path, name: str) -> str:
+    """A stage's folder, or a bundled policy's name as it is."""
+    return name if name == "walk" else str(root / name)
+
+
+def stage_settings(stage: Stage, root: Path) -> List[str]:
+    names = {"slope": folder_of(root, "slope"), "climber": folder_of(root, CLIMBER)}
+    return list(COMMON) + [s.replace("{slope}", names["slope"]).replace("{climber}", names["climber"])
+                           for s in stage.settings]
+
+
+def command(stage: Stage, root: Path, seed: int) -> str:
+    words = ["exo2d", "train", "--preset", "har-walk", "--init-from", folder_of(root, stage.init), "--seed",
+             str(seed), "--steps", str(stage.steps), "--out", folder_of(root, stage.name)]
+    for setting in stage_settings(stage, root):
+        words += ["--set", setting]
+    return shlex.join(words)
+
+
+def steps_done(folder: Path) -> Optional[int]:
+    """How many steps the training in ``folder`` has saved (None: no training there)."""
+    from exo2d.model_files import saved_steps
+    from exo2d.train import MODEL_FILE
+
+    return saved_steps(folder / MODEL_FILE) if (folder / MODEL_FILE).is_file() else None
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="runs/experts", help="stages go to OUT/seedS/STAGE")
+    parser.add_argument("--chains", default="slope,up,down,landing", help=f"of {', '.join(CHAINS)}, in order")
+    parser.add_argument("--through", help="stop after this stage")
+    parser.add_argument("--list", action="store_true", help="print the stages' commands and train nothing")
+    args = parser.parse_args(argv)
+    chains = [c.strip() for c in args.chains.split(",") if c.strip()]
+    unknown = [c for c in chains if c not in CHAINS]
+    if unknown or not chains:
+        parser.error(f"--chains: unknown chain(s) {unknown}: expected some of {', '.join(CHAINS)}")
+    stages = [s for c in chains for s in CHAINS[c]]
+    if args.through is not None and args.through not in [s.name for s in stages]:
+        parser.error(f"--through: no stage {args.through!r} in {', '.join(s.name for s in stages)}")
+    root = Path(args.out) / f"seed{args.seed}"
+    if args.list:
+        for stage in stages:
+            print(command(stage, root, args.seed))
+        return 0
+
+    from exo2d.presets import get_preset, with_settings
+    from exo2d.train import train
+
+    total = 0.0
+    for stage in stages:
+        out = root / stage.name
+        done = steps_done(out)
+        if done is not None and done >= stage.steps:
+            print(f"{stage.name}: trained already ({done:,} steps), skipped", flush=True)
+        else:
+            for needed in {stage.init, *(["slope"] if "{slope}" in "".join(stage.settings) else []),
+                           *([CLIMBER] if "{climber}" in "".join(stage.settings) else [])} - {"walk"}:
+                needed_stage = next(s for c in CHAINS.values() for s in c if s.name == needed)
+                have = steps_done(root / needed)
+                if have is None or have < needed_stage.steps:
+                    print(f"terrain_experts: {stage.name} needs {root / needed} trained first (run its chain)",
+                          file=sys.stderr)
+                    return 1
+            preset = with_settings(get_preset("har-walk"), stage_settings(stage, root))
+            started = time.perf_counter()
+            print(f"{stage.name}: {command(stage, root, args.seed)}", flush=True)
+            result = train(preset, out, steps=stage.steps, seed=None if done is not None else args.seed,
+                           progress_bar=False, resume=done is not None, init_from=folder_of(root, stage.init))
+            wall = time.perf_counter() - started
+            total += wall
+            print(f"{stage.name}: {result.steps:,} steps in {wall / 60:.1f} min"
+                  f"{' (interrupted: run again to resume)' if result.interrupted else ''}", flush=True)
+            if result.interrupted:
+                return 130
+        if stage.name == args.through:
+            break
+    print(f"wall time of the stages trained now: {total / 60:.1f} min", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

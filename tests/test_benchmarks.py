@@ -1,0 +1,90 @@
+"""The benchmark scripts that hold the training docs' recipes: their stages are valid, and they resume."""
+
+import importlib.util
+import shlex
+from pathlib import Path
+
+import pytest
+
+from exo2d.presets import get_preset, with_settings
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", BENCHMARKS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+experts = _script("terrain_experts")
+STAGES = [s for chain in experts.CHAINS.values() for s in chain]
+
+
+@pytest.mark.parametrize("stage", STAGES, ids=[s.name for s in STAGES])
+def test_every_expert_stage_builds_its_env(stage, tmp_path):
+    preset = with_settings(get_preset("har-walk"), experts.stage_settings(stage, tmp_path))
+    env = preset.env_config()
+    assert env.memory_steps == (1, 2, 4, 8, 16) and env.clock_rate_action == 0.5
+    assert env.body.max_ankle_torque == 60 and env.terrain.step_run_m == 0.3
+    if "{slope}" in "".join(stage.settings):  # walked in by the slope expert's folder, with the short blend
+        assert env.activity.run_up_policy == str(tmp_path / "slope") and env.activity.mode_blend_s == 0.2
+    if stage.name.startswith("landing"):
+        assert env.activity.run_up_legs[0][:2] == ("stairs_up", str(tmp_path / experts.CLIMBER))
+
+
+def test_the_chains_start_from_walk_or_an_earlier_stage():
+    seen = {"walk"}
+    for chain in ("slope", "up", "down", "landing"):
+        for stage in experts.CHAINS[chain]:
+            assert stage.init in seen, f"{stage.name} starts from {stage.init}, not trained before it"
+            seen.add(stage.name)
+    assert experts.CLIMBER in seen
+    down = {s.name: with_settings(get_preset("har-walk"), experts.stage_settings(s, Path("r"))).env_config()
+            for s in experts.CHAINS["down"]}
+    assert down["down-3"].activity.emphasis_of("stairs_down").speed_cap_mps == 0.6
+    assert down["down-4"].activity.emphasis_of("stairs_down").speed_cap_mps == 0.4
+    assert down["down-7"].activity.terrain_lead_m == 0.7 and down["down-7"].activity.run_up_s == (0.5, 1.0)
+
+
+def test_list_prints_each_stage_as_the_train_command_it_is(capsys, tmp_path):
+    assert experts.main(["--list", "--chains", "up", "--seed", "2", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == len(experts.CHAINS["up"])
+    words = shlex.split(lines[1])
+    assert words[:4] == ["exo2d", "train", "--preset", "har-walk"]
+    assert words[words.index("--init-from") + 1] == str(tmp_path / "seed2" / "up-1")
+    assert words[words.index("--seed") + 1] == "2" and words[words.index("--steps") + 1] == "900000"
+    assert "terrain.step_rise_range_m=[0.04,0.16]" in words
+
+
+def test_unknown_chain_or_stage_is_refused_by_name(capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        experts.main(["--chains", "up,sideways", "--out", str(tmp_path)])
+    assert "sideways" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        experts.main(["--chains", "up", "--through", "down-2", "--out", str(tmp_path)])
+    assert "down-2" in capsys.readouterr().err
+
+
+def test_a_stage_waits_for_the_one_it_starts_from(capsys, tmp_path):
+    assert experts.main(["--chains", "landing", "--out", str(tmp_path)]) == 1
+    assert "needs" in capsys.readouterr().err and not (tmp_path / "seed0" / "landing-1").exists()
+
+
+@pytest.mark.slow
+def test_a_stage_trained_is_skipped_and_one_cut_short_resumes(monkeypatch, capsys, tmp_path):
+    rollout = 8 * 512
+    chain = [experts.Stage("slope", "walk", rollout, experts.CHAINS["slope"][0].settings),
+             experts.Stage("up-1", "slope", 2 * rollout, experts.CHAINS["up"][0].settings)]
+    monkeypatch.setattr(experts, "CHAINS", {"slope": chain[:1], "up": chain[1:]})
+    assert experts.main(["--chains", "slope", "--out", str(tmp_path)]) == 0
+    assert experts.steps_done(tmp_path / "seed0" / "slope") == rollout
+    assert experts.main(["--chains", "slope,up", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "slope: trained already (4,096 steps), skipped" in out
+    assert experts.steps_done(tmp_path / "seed0" / "up-1") == 2 * rollout
+    monkeypatch.setattr(experts, "CHAINS", {"slope": chain[:1], "up": [chain[1]._replace(steps=3 * rollout)]})
+    assert experts.main(["--chains", "up", "--out", str(tmp_path)]) == 0  # asked for more: it resumes
+    assert experts.steps_done(tmp_path / "seed0" / "up-1") == 3 * rollout
