@@ -22,7 +22,7 @@ stage; this script is that description as code, so that one command rebuilds the
 Each stage trains into ``OUT/seedS/STAGE``. A stage already trained to its steps is skipped, one cut short
 (Ctrl-C, SIGTERM, a lost session) resumes, so the command can be run again until it prints its last stage.
 ``--list`` prints every stage as the ``exo2d train`` command it is, and trains nothing. Each stage prints its
-wall time. One training uses one core: run two chains in two processes (``--chains up`` beside ``--chains
+wall time, and each chain its total at the end. One training uses one core: run two chains in two processes (``--chains up`` beside ``--chains
 slope,down``); ``up`` and ``down`` wait for nothing but the slope expert, ``landing`` needs ``up`` done.
 Measure an expert with ``benchmarks/stairs.py``, distil them with ``benchmarks/distill_terrains.py``.
 """
@@ -157,20 +157,20 @@ def main(argv: Optional[List[str]] = None) -> int:
     unknown = [c for c in chains if c not in CHAINS]
     if unknown or not chains:
         parser.error(f"--chains: unknown chain(s) {unknown}: expected some of {', '.join(CHAINS)}")
-    stages = [s for c in chains for s in CHAINS[c]]
-    if args.through is not None and args.through not in [s.name for s in stages]:
-        parser.error(f"--through: no stage {args.through!r} in {', '.join(s.name for s in stages)}")
+    stages = [(c, s) for c in chains for s in CHAINS[c]]
+    if args.through is not None and args.through not in [s.name for _, s in stages]:
+        parser.error(f"--through: no stage {args.through!r} in {', '.join(s.name for _, s in stages)}")
     root = Path(args.out) / f"seed{args.seed}"
     if args.list:
-        for stage in stages:
+        for _, stage in stages:
             print(command(stage, root, args.seed))
         return 0
 
     from exo2d.presets import get_preset, with_settings
     from exo2d.train import train
 
-    total = 0.0
-    for stage in stages:
+    walls: Dict[str, float] = {}
+    for chain, stage in stages:
         out = root / stage.name
         done = steps_done(out)
         if done is not None and done >= stage.steps:
@@ -190,14 +190,15 @@ def main(argv: Optional[List[str]] = None) -> int:
             result = train(preset, out, steps=stage.steps, seed=None if done is not None else args.seed,
                            progress_bar=False, resume=done is not None, init_from=folder_of(root, stage.init))
             wall = time.perf_counter() - started
-            total += wall
+            walls[chain] = walls.get(chain, 0.0) + wall
             print(f"{stage.name}: {result.steps:,} steps in {wall / 60:.1f} min"
                   f"{' (interrupted: run again to resume)' if result.interrupted else ''}", flush=True)
             if result.interrupted:
                 return 130
         if stage.name == args.through:
             break
-    print(f"wall time of the stages trained now: {total / 60:.1f} min", flush=True)
+    for chain, wall in walls.items():  # the stairs issue asks for 20 minutes on 2 cores per terrain policy
+        print(f"chain {chain}: {wall / 60:.1f} min for the stages trained now (one core)", flush=True)
     return 0
 
 
