@@ -22,8 +22,9 @@ stage; this script is that description as code, so that one command rebuilds the
 Each stage trains into ``OUT/seedS/STAGE``. A stage already trained to its steps is skipped, one cut short
 (Ctrl-C, SIGTERM, a lost session) resumes, so the command can be run again until it prints its last stage.
 ``--list`` prints every stage as the ``exo2d train`` command it is, and trains nothing. Each stage prints its
-wall time, and each chain its total at the end. One training uses one core: run two chains in two processes (``--chains up`` beside ``--chains
-slope,down``); ``up`` and ``down`` wait for nothing but the slope expert, ``landing`` needs ``up`` done.
+wall time, and each chain its total at the end. One training uses one core: run two chains in two processes
+(``--chains up`` beside ``--chains slope,down``); ``up`` and ``down`` wait for nothing but the slope expert,
+``landing`` needs ``up`` done.
 Measure an expert with ``benchmarks/stairs.py``, distil them with ``benchmarks/distill_terrains.py``.
 """
 
