@@ -14,30 +14,19 @@ beside it when the wall time is the point (the stairs issue asks for 20 minutes 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from exo2d.activity import ActivityConfig
-from exo2d.presets import get_preset, with_settings
-from exo2d.shaping import STAIRS_UP_TREAD_GAIT
+from terrain_experts import COMMON, UP, adaptive  # the same stages as the up chain's first two there
 
-PACE_MPS = 0.55
-"""Stairs up earns no more R_forward or speed term above this: one 30 cm tread a step at about 1.8 steps a second."""
+from exo2d.presets import get_preset, with_settings
 
 
 def settings(low_m: float) -> list:
     """The ``--set`` strings of one stage, its adaptive stair curriculum starting at ``low_m`` (m)."""
-    emphasis = [[name, {**dataclasses.asdict(e), **({"speed_cap_mps": PACE_MPS} if name == "stairs_up" else {})}]
-                for name, e in ActivityConfig().emphasis]
-    mode = [["stairs_up", [list(field) for field in STAIRS_UP_TREAD_GAIT]]]
-    return ["terrain.step_run_m=0.3", 'activity.choices=["stairs_up"]', f"activity.gaits={json.dumps(mode)}",
-            f"terrain.step_rise_range_m=[{low_m},0.16]", "terrain.step_rise_increment_m=0.01",
-            "memory_steps=[1,2,4,8,16]", "body.max_ankle_torque=60", "clock_rate_action=0.5",
-            f"activity.emphasis={json.dumps(emphasis)}"]
+    return list(COMMON + UP + adaptive(low_m, 0.16))
 
 
 def main() -> None:

@@ -73,7 +73,8 @@ def _gaits(**modes) -> str:
     return f"activity.gaits={json.dumps([[name, [list(f) for f in fields]] for name, fields in modes.items()])}"
 
 
-def _adaptive(low: float, high: float) -> tuple:
+def adaptive(low: float, high: float) -> tuple:
+    """The adaptive stair curriculum from low to high (m), 1 cm up after a full episode, down after an early end."""
     return (f"terrain.step_rise_range_m=[{low},{high}]", "terrain.step_rise_increment_m=0.01")
 
 
@@ -89,22 +90,22 @@ def _down(cap: float) -> tuple:
 CHAINS: Dict[str, List[Stage]] = {
     "slope": [Stage("slope", "walk", 900_000, ('activity.choices=["slope"]', "terrain.slope_range_deg=[-10,10]"))],
     "up": [
-        Stage("up-1", "walk", 1_800_000, UP + _adaptive(0.02, 0.16)),
-        Stage("up-2", "up-1", 900_000, UP + _adaptive(0.04, 0.16)),
-        Stage("up-3", "up-2", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN),
-        Stage("up-4", "up-3", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN),
-        Stage("up-5", "up-4", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN + ("activity.run_up_share=0.5",)),
-        Stage("up-6", "up-5", 900_000, UP + _adaptive(0.10, 0.18) + WALKED_IN + COMPARE_START),
+        Stage("up-1", "walk", 1_800_000, UP + adaptive(0.02, 0.16)),
+        Stage("up-2", "up-1", 900_000, UP + adaptive(0.04, 0.16)),
+        Stage("up-3", "up-2", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
+        Stage("up-4", "up-3", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
+        Stage("up-5", "up-4", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + ("activity.run_up_share=0.5",)),
+        Stage("up-6", "up-5", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + COMPARE_START),
     ],
     "down": [
-        Stage("down-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0]) + _adaptive(0.02, 0.16)),
-        Stage("down-2", "down-1", 900_000, _down(DOWN_CAPS_MPS[0]) + _adaptive(0.04, 0.16)),
-        Stage("down-3", "down-2", 900_000, _down(DOWN_CAPS_MPS[0]) + _adaptive(0.12, 0.18)),
-        Stage("down-4", "down-3", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18)),
-        Stage("down-5", "down-4", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18)),
-        Stage("down-6", "down-5", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18) + WALKED_IN
+        Stage("down-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0]) + adaptive(0.02, 0.16)),
+        Stage("down-2", "down-1", 900_000, _down(DOWN_CAPS_MPS[0]) + adaptive(0.04, 0.16)),
+        Stage("down-3", "down-2", 900_000, _down(DOWN_CAPS_MPS[0]) + adaptive(0.12, 0.18)),
+        Stage("down-4", "down-3", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18)),
+        Stage("down-5", "down-4", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18)),
+        Stage("down-6", "down-5", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN
               + ("activity.run_up_s=[0.3,1.2]", "activity.run_up_share=0.5")),
-        Stage("down-7", "down-6", 900_000, _down(DOWN_CAPS_MPS[1]) + _adaptive(0.12, 0.18) + WALKED_IN
+        Stage("down-7", "down-6", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN
               + COMPARE_START),
     ],
     "landing": [

@@ -2,6 +2,7 @@
 
 import importlib.util
 import shlex
+import sys
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,11 @@ def _script(name: str):
 
 
 experts = _script("terrain_experts")
+sys.path.insert(0, str(BENCHMARKS))  # stairs_tread imports terrain_experts as its sibling, as run from there
+try:
+    tread = _script("stairs_tread")
+finally:
+    sys.path.remove(str(BENCHMARKS))
 STAGES = [s for chain in experts.CHAINS.values() for s in chain]
 
 
@@ -88,3 +94,9 @@ def test_a_stage_trained_is_skipped_and_one_cut_short_resumes(monkeypatch, capsy
     monkeypatch.setattr(experts, "CHAINS", {"slope": chain[:1], "up": [chain[1]._replace(steps=3 * rollout)]})
     assert experts.main(["--chains", "up", "--out", str(tmp_path)]) == 0  # asked for more: it resumes
     assert experts.steps_done(tmp_path / "seed0" / "up-1") == 3 * rollout
+
+
+def test_the_tread_chain_is_the_up_chains_first_two_stages(tmp_path):
+    up = experts.CHAINS["up"]
+    assert tread.settings(0.02) == experts.stage_settings(up[0], tmp_path)
+    assert tread.settings(0.04) == experts.stage_settings(up[1], tmp_path)
