@@ -3,6 +3,7 @@
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
                                 [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]
                                 [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
+                                [--handover LEAD --har HAR_MODEL [--hop 0.2]]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
 seeds 1000 on) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
@@ -22,6 +23,12 @@ handover (``--rows walk --leg stairs_up CLIMBER 4``: MODEL starts on the landing
 ``--label-delay S`` tells MODEL the row's activity only S seconds after the handover (until then
 what the run-up did last, as a streamed HAR label arrives late: 0.66 s median with 32-sample
 windows, docs/reference/har.md).
+
+With ``--handover LEAD --har HAR_MODEL [--hop 0.2]`` each episode is a row of ``exo2d compare --hop``
+itself (its env, its IMU recording, the label streamed by HAR_MODEL) with a perfect switch for a
+controller: LEAD acts while the label says "walk", MODEL once it says anything else. A student
+distilled from LEAD and MODEL can at best do what this does: it measures the experts at the start
+``compare`` gives them.
 """
 
 from __future__ import annotations
@@ -50,9 +57,15 @@ def main() -> None:
                         help="a leg of the run-up after the walk (repeatable; see above)")
     parser.add_argument("--label-delay", type=float, default=0.0, metavar="S",
                         help="with --run-up: seconds after the handover before MODEL is told the row (default 0)")
+    parser.add_argument("--handover", metavar="LEAD", help="the compare's start: LEAD acts while the streamed "
+                                                             "label says walk, MODEL after (see above)")
+    parser.add_argument("--har", metavar="HAR_MODEL", help="with --handover: the HAR model that streams the label")
+    parser.add_argument("--hop", type=float, default=0.2, help="with --handover: seconds between labels")
     args = parser.parse_args()
     if (args.leg or args.label_delay) and not args.run_up:
         parser.error("--leg and --label-delay go with --run-up")
+    if args.handover and (args.run_up or not args.har):
+        parser.error("--handover needs --har and goes without --run-up")
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
     for model in args.models:
         controller = policy_controller(model, load_policy(model))
@@ -61,6 +74,8 @@ def main() -> None:
                 legs = [(name, policy, float(seconds)) for name, policy, seconds in args.leg]
                 walk_in = _walk_in(controller, row, args.run_up, args.run_up_s, config, legs, args.label_delay)
                 episodes = [walk_in(config.seed + k) for k in range(args.episodes)]
+            elif args.handover:
+                episodes = _handed_over(controller, row, args.handover, args.har, args.hop, args.episodes, config)
             else:
                 episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
             runs = [_episode_metrics(infos) for infos in episodes]
@@ -73,6 +88,29 @@ def main() -> None:
                   f"speed {np.mean([r['speed_mps'] for r in runs]):.2f} m/s, distance {np.mean(distances):.2f} m "
                   f"(least {np.min(distances):.2f}), {np.mean([r['time_s'] for r in runs]):.1f} s; steps of "
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
+
+
+def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
+    """The infos of ``episodes`` episodes of the compare's ``row`` with the label streamed from its IMU recording
+    every ``hop_s``: ``lead`` acts while told walk, the controller's policy once told anything else."""
+    import dataclasses
+
+    from exo2d.compare import HAR_LABEL
+    from exo2d.env import observation_names
+    from exo2d.har import HARModel
+    from exo2d.imu import schedule_recording
+
+    if row not in HAR_LABEL:
+        raise SystemExit(f"stairs.py: --handover needs a row the HAR model has a label for, not {row!r}")
+    config = dataclasses.replace(config, hop_s=hop_s)
+    walker, expert, har = load_policy(lead), controller.policy, HARModel.load(har_path)
+    told_walk = observation_names(_evaluation_config(controller.env_values, row, True, 10.0, config)).index(
+        "activity_walk")
+    switch = dataclasses.replace(controller, policy=lambda obs: walker(obs) if obs[told_walk] > 0.5 else expert(obs))
+    length = max(config.seconds, har.windows.seconds) + 1.0  # as compare records a row
+    return [_run(switch, row, 10.0, config.seed + k, config,
+                 schedule_recording(((HAR_LABEL[row], length),), subject=7 + k, seed=config.seed + k), har, "har")[0]
+            for k in range(episodes)]
 
 
 def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0):

@@ -5,6 +5,7 @@ import shlex
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from exo2d.presets import get_preset, with_settings
@@ -100,3 +101,47 @@ def test_the_tread_chain_is_the_up_chains_first_two_stages(tmp_path):
     up = experts.CHAINS["up"]
     assert tread.settings(0.02) == experts.stage_settings(up[0], tmp_path)
     assert tread.settings(0.04) == experts.stage_settings(up[1], tmp_path)
+
+
+KEPT = BENCHMARKS / "experts" / "seed0"
+
+
+@pytest.mark.parametrize("folder", sorted(p.name for p in KEPT.iterdir() if p.is_dir()) if KEPT.is_dir() else [])
+def test_each_kept_expert_loads_and_acts_on_its_own_terrain(folder):
+    from exo2d.compare import row_config
+    from exo2d.env import Exo2DEnv
+    from exo2d.policies import load_policy
+
+    policy = load_policy(KEPT / folder)  # weights and statistics as plain data: nothing runs when loaded
+    assert policy.steps >= 900_000
+    row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down"}[folder.split("-")[0]]
+    env = Exo2DEnv(config=row_config(policy, row))
+    obs, _ = env.reset(seed=0)
+    action = policy(obs)
+    assert action.shape == env.action_space.shape and np.all(np.isfinite(action))
+    env.step(action)
+    assert f"`{folder}`" in (KEPT.parent / "README.md").read_text(), "each kept folder is in the README's table"
+
+
+@pytest.mark.slow
+def test_handover_runs_the_lead_until_the_streamed_label_then_the_model(monkeypatch):
+    from exo2d.compare import CompareConfig, policy_controller
+    from exo2d.policies import bundled_har_model, load_policy
+
+    stairs = _script("stairs")
+    calls = []
+
+    def counted(name):
+        policy = load_policy("har-walk")
+        return lambda obs: (calls.append(name), policy(obs))[1]
+
+    monkeypatch.setattr(stairs, "load_policy", lambda model: counted("lead"))
+    model = policy_controller("model", load_policy("har-walk"))
+    model.policy = counted("model")
+    gentle = CompareConfig(stair_rise_m=0.01)  # har-walk keeps walking up them past the first label
+    infos = stairs._handed_over(model, "stairs_up", "walk-lead", bundled_har_model(), 0.2, 1, gentle)[0]
+    assert len(calls) == len(infos) and calls[0] == "lead" and "model" in calls
+    switched = calls.index("model")
+    assert calls[switched:] == ["model"] * (len(calls) - switched), "no going back to the lead once told stairs"
+    window_s = 2.56  # the bundled model's windows: no label before the first one is complete
+    assert infos[switched]["time"] >= window_s
