@@ -139,6 +139,13 @@ def command(stage: Stage, root: Path, seed: int) -> str:
     return shlex.join(words)
 
 
+def needs(stage: Stage) -> set:
+    """The stages ``stage`` stands on: the one it starts from, and the walkers of its run-ups."""
+    text = "".join(stage.settings)
+    return ({stage.init} | ({"slope"} if "{slope}" in text else set())
+            | ({CLIMBER} if "{climber}" in text else set())) - {"walk"}
+
+
 def steps_done(folder: Path) -> Optional[int]:
     """How many steps the training in ``folder`` has saved (None: no training there)."""
     from exo2d.model_files import saved_steps
@@ -171,6 +178,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     from exo2d.presets import get_preset, with_settings
     from exo2d.train import train
 
+    by_name = {s.name: s for chain in CHAINS.values() for s in chain}
     walls: Dict[str, float] = {}
     for chain, stage in stages:
         out = root / stage.name
@@ -178,11 +186,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         if done is not None and done >= stage.steps:
             print(f"{stage.name}: trained already ({done:,} steps), skipped", flush=True)
         else:
-            for needed in {stage.init, *(["slope"] if "{slope}" in "".join(stage.settings) else []),
-                           *([CLIMBER] if "{climber}" in "".join(stage.settings) else [])} - {"walk"}:
-                needed_stage = next(s for c in CHAINS.values() for s in c if s.name == needed)
+            for needed in sorted(needs(stage)):
                 have = steps_done(root / needed)
-                if have is None or have < needed_stage.steps:
+                if have is None or have < by_name[needed].steps:
                     print(f"terrain_experts: {stage.name} needs {root / needed} trained first (run its chain)",
                           file=sys.stderr)
                     return 1
