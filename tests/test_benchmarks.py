@@ -114,7 +114,7 @@ def test_each_kept_expert_loads_and_acts_on_its_own_terrain(folder):
 
     policy = load_policy(KEPT / folder)  # weights and statistics as plain data: nothing runs when loaded
     assert policy.steps >= 900_000
-    row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down"}[folder.split("-")[0]]
+    row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down", "student": "stairs_down"}[folder.split("-")[0]]
     env = Exo2DEnv(config=row_config(policy, row))
     obs, _ = env.reset(seed=0)
     action = policy(obs)
