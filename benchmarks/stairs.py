@@ -95,10 +95,9 @@ def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
     every ``hop_s``: ``lead`` acts while told walk, the controller's policy once told anything else."""
     import dataclasses
 
-    from exo2d.compare import HAR_LABEL
+    from exo2d.compare import HAR_LABEL, row_recording
     from exo2d.env import observation_names
     from exo2d.har import HARModel
-    from exo2d.imu import schedule_recording
 
     if row not in HAR_LABEL:
         raise SystemExit(f"stairs.py: --handover needs a row the HAR model has a label for, not {row!r}")
@@ -107,9 +106,7 @@ def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
     told_walk = observation_names(_evaluation_config(controller.env_values, row, True, 10.0, config)).index(
         "activity_walk")
     switch = dataclasses.replace(controller, policy=lambda obs: walker(obs) if obs[told_walk] > 0.5 else expert(obs))
-    length = max(config.seconds, har.windows.seconds) + 1.0  # as compare records a row
-    return [_run(switch, row, 10.0, config.seed + k, config,
-                 schedule_recording(((HAR_LABEL[row], length),), subject=7 + k, seed=config.seed + k), har, "har")[0]
+    return [_run(switch, row, 10.0, config.seed + k, config, row_recording(row, k, config, har), har, "har")[0]
             for k in range(episodes)]
 
 

@@ -78,7 +78,8 @@ def adaptive(low: float, high: float) -> tuple:
     return (f"terrain.step_rise_range_m=[{low},{high}]", "terrain.step_rise_increment_m=0.01")
 
 
-UP = ('activity.choices=["stairs_up"]', _gaits(stairs_up=STAIRS_UP_TREAD_GAIT), _emphasis({"stairs_up": UP_PACE_MPS}))
+UP = (  # [1:], the tread mode and the pace, also go with the climber before the landing
+    'activity.choices=["stairs_up"]', _gaits(stairs_up=STAIRS_UP_TREAD_GAIT), _emphasis({"stairs_up": UP_PACE_MPS}))
 WALKED_IN = ("activity.run_up_policy={slope}", "activity.mode_blend_s=0.2")
 COMPARE_START = ("activity.run_up_s=[0.5,1.0]", "activity.terrain_lead_m=0.7", "activity.run_up_share=0.5")
 
@@ -110,8 +111,7 @@ CHAINS: Dict[str, List[Stage]] = {
     ],
     "landing": [
         Stage(f"landing-{i}", init, 900_000,
-              ('activity.choices=["walk"]', "terrain.step_rise_range_m=[0.12,0.18]",
-               _gaits(stairs_up=STAIRS_UP_TREAD_GAIT), _emphasis({"stairs_up": UP_PACE_MPS})) + WALKED_IN
+              ('activity.choices=["walk"]', "terrain.step_rise_range_m=[0.12,0.18]") + UP[1:] + WALKED_IN
               + ('activity.run_up_legs=[["stairs_up", "{climber}", [2.0, 5.0]]]', "activity.run_up_share=0.5"))
         for i, init in ((1, "slope"), (2, "landing-1"))
     ],

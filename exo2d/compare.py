@@ -222,6 +222,15 @@ def _run(controller: Controller, activity: str, seconds: float, seed: int, confi
     return episode.infos, list(getattr(env, "events", []))
 
 
+def row_recording(activity: str, episode: int, config: CompareConfig, har_model: Any) -> Any:
+    """The IMU recording episode ``episode`` of a comparison row streams to the HAR model: the row's activity for
+    the episode and at least one whole window more, by the episode's own subject and seed."""
+    from .imu import schedule_recording
+
+    length = max(config.seconds, har_model.windows.seconds) + 1.0  # at least one window
+    return schedule_recording(((HAR_LABEL[activity], length),), subject=7 + episode, seed=config.seed + episode)
+
+
 def _episode_metrics(infos: Sequence[Dict[str, Any]]) -> Dict[str, float]:
     last = infos[-1]
     down = [i["stability_cm"] for i in infos if np.any(np.asarray(i["foot_contacts"]) > 0)]
@@ -337,9 +346,7 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
                 recording, labels = None, "none"
                 if controller.labelled:
                     if activity in HAR_LABEL:
-                        length = max(config.seconds, har_model.windows.seconds) + 1.0  # at least one window
-                        recording = schedule_recording(((HAR_LABEL[activity], length),),
-                                                       subject=7 + k, seed=config.seed + k)
+                        recording = row_recording(activity, k, config, har_model)
                         labels = "har"
                 infos, _ = _run(controller, activity, config.seconds, config.seed + k, config, recording, har_model,
                                 labels)
