@@ -6,7 +6,7 @@
                                 [--handover LEAD --har HAR_MODEL [--hop 0.2]]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
-seeds 1000 on) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
+seeds ``--seed`` on, 1000 as the compare's by default) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
 but told the true activity from the first step (``exo2d compare`` tells it what the HAR model
 recognises, "walk" until the first window is complete). The stairs attempts in
 docs/reference/training.md were measured with it. Prints falls, speed, distance and time per row,
@@ -49,6 +49,9 @@ def main() -> None:
     parser.add_argument("--rise", type=float, default=0.15, help="stair rise (m; default 0.15)")
     parser.add_argument("--run", type=float, default=0.30, help="stair tread (m; default 0.30)")
     parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=CompareConfig.seed,
+                        help=f"the first episode's seed (default {CompareConfig.seed}, the compare's; choose "
+                             "policies on other seeds, e.g. 2000, and report them on these)")
     parser.add_argument("--rows", default="stairs_up,stairs_down", help="comma-separated, of "
                                                                         f"{', '.join(COMPARE_ACTIVITIES)}")
     parser.add_argument("--run-up", metavar="LEAD", help="a walking policy that walks each episode in (see above)")
@@ -66,7 +69,7 @@ def main() -> None:
         parser.error("--leg and --label-delay go with --run-up")
     if args.handover and (args.run_up or not args.har):
         parser.error("--handover needs --har and goes without --run-up")
-    config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
+    config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run, seed=args.seed)
     for model in args.models:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
