@@ -3,11 +3,12 @@
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
                                 [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]
                                 [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
-                                [--handover LEAD --har HAR_MODEL [--hop 0.2]]
+                                [--handover LEAD --har HAR_MODEL [--hop 0.2]] [--seed 1000]
+                                [--checkpoints]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
-seeds ``--seed`` on, 1000 as the compare's by default) of each row in the env ``exo2d compare`` uses for it, its gait modes included,
-but told the true activity from the first step (``exo2d compare`` tells it what the HAR model
+seeds ``--seed`` on, by default the compare's 1000) of each row in the env ``exo2d compare`` uses
+for it, its gait modes included, but told the true activity from the first step (``exo2d compare`` tells it what the HAR model
 recognises, "walk" until the first window is complete). The stairs attempts in
 docs/reference/training.md were measured with it. Prints falls, speed, distance and time per row,
 and the steps: their mean length (front ankle ahead of the back one at each landing, in m and in
@@ -28,7 +29,12 @@ With ``--handover LEAD --har HAR_MODEL [--hop 0.2]`` each episode is a row of ``
 itself (its env, its IMU recording, the label streamed by HAR_MODEL) with a perfect switch for a
 controller: LEAD acts while the label says "walk", MODEL once it says anything else. A student
 distilled from LEAD and MODEL can at best do what this does: it measures the experts at the start
-``compare`` gives them.
+``compare`` gives them. It also prints when the label came, and how far the first stair was then ahead
+of the walker's front ankle.
+
+``--checkpoints`` measures each MODEL's checkpoints as well and names the one with the fewest falls.
+Choose on seeds the report does not use (``--seed 2000 --episodes 60``), then measure the chosen one
+on the compare's seeds: the best of many on the same seeds is flattered by its luck.
 """
 
 from __future__ import annotations
@@ -64,13 +70,19 @@ def main() -> None:
                                                              "label says walk, MODEL after (see above)")
     parser.add_argument("--har", metavar="HAR_MODEL", help="with --handover: the HAR model that streams the label")
     parser.add_argument("--hop", type=float, default=0.2, help="with --handover: seconds between labels")
+    parser.add_argument("--checkpoints", action="store_true",
+                        help="measure each MODEL's checkpoints too (MODEL/checkpoints/steps_*), and name the one "
+                             "with the fewest falls")
     args = parser.parse_args()
     if (args.leg or args.label_delay) and not args.run_up:
         parser.error("--leg and --label-delay go with --run-up")
     if args.handover and (args.run_up or not args.har):
         parser.error("--handover needs --har and goes without --run-up")
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run, seed=args.seed)
-    for model in args.models:
+    models = [candidate for model in args.models for candidate in (_with_checkpoints(model) if args.checkpoints
+                                                                   else [model])]
+    falls = {}
+    for model in models:
         controller = policy_controller(model, load_policy(model))
         for row in args.rows.split(","):
             if args.run_up:
@@ -82,6 +94,7 @@ def main() -> None:
             else:
                 episodes = [_run(controller, row, 10.0, config.seed + k, config)[0] for k in range(args.episodes)]
             runs = [_episode_metrics(infos) for infos in episodes]
+            falls[model] = falls.get(model, 0) + sum(r["fell"] for r in runs)
             distances = [r["distance_m"] for r in runs]
             gaits = [gait_stats(infos, [0.0] * len(infos), runs[k]["fell"]) for k, infos in enumerate(episodes)]
             lengths = [f[2] for g in gaits for f in g.footfalls]
@@ -91,6 +104,29 @@ def main() -> None:
                   f"speed {np.mean([r['speed_mps'] for r in runs]):.2f} m/s, distance {np.mean(distances):.2f} m "
                   f"(least {np.min(distances):.2f}), {np.mean([r['time_s'] for r in runs]):.1f} s; steps of "
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
+            if args.handover:
+                at = [_at_handover(infos, _evaluation_config(controller.env_values, row, True, 10.0, config))
+                      for infos in episodes]
+                ahead = [a for _, a in at if a is not None]
+                print(f"  handed over at {min(t for t, _ in at):.2f}-{max(t for t, _ in at):.2f} s"
+                      + (f", the first stair {min(ahead):.2f}-{max(ahead):.2f} m ahead of the front ankle" if ahead
+                         else ""), flush=True)
+    if len(models) > 1:
+        fewest = min(falls.values())
+        print(f"fewest falls ({fewest} in {args.episodes * len(args.rows.split(','))} episodes, seeds "
+              f"{args.seed} on): {', '.join(m for m in models if falls[m] == fewest)}")
+
+
+def _with_checkpoints(model):
+    """``model``'s checkpoints (``exo2d train`` writes them to ``checkpoints/steps_N``) in order of steps, then
+    ``model``; the last checkpoint is left out when it is the final policy itself. A bundled policy or a folder
+    without checkpoints is itself alone."""
+    from pathlib import Path
+
+    folder = Path(model)
+    steps = sorted((folder / "checkpoints").glob("steps_*")) if folder.is_dir() else []
+    final = (folder / "policy.zip").read_bytes() if (folder / "policy.zip").is_file() else None
+    return [str(p) for p in steps if (p / "policy.zip").is_file() and (p / "policy.zip").read_bytes() != final] + [model]
 
 
 def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
@@ -111,6 +147,14 @@ def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
     switch = dataclasses.replace(controller, policy=lambda obs: walker(obs) if obs[told_walk] > 0.5 else expert(obs))
     return [_run(switch, row, 10.0, config.seed + k, config, row_recording(row, k, config, har), har, "har")[0]
             for k in range(episodes)]
+
+
+def _at_handover(infos, env_config):
+    """When an episode's label first said something other than walk (s), and how far the first stair or the slope
+    then was ahead of the front ankle (m; None once it was under it). The episode's own end if it never did."""
+    handover = next((i for i in infos if i["told_activity"] != "walk"), infos[-1])
+    ahead = env_config.terrain.feature_start_m - max(x for x, _ in handover["ankles"])
+    return float(handover["time"]), (float(ahead) if ahead > 0 else None)
 
 
 def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0):

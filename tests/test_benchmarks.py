@@ -145,3 +145,37 @@ def test_handover_runs_the_lead_until_the_streamed_label_then_the_model(monkeypa
     assert calls[switched:] == ["model"] * (len(calls) - switched), "no going back to the lead once told stairs"
     window_s = 2.56  # the bundled model's windows: no label before the first one is complete
     assert infos[switched]["time"] >= window_s
+    env_config = stairs._evaluation_config(model.env_values, "stairs_up", True, 10.0, gentle)
+    at, ahead = stairs._at_handover(infos, env_config)
+    told = infos[switched - 1]  # the step whose observation, the first one told stairs, went to the model
+    assert told["told_activity"] == "stairs_up" and at == told["time"]
+    front = max(x for x, _ in told["ankles"])
+    assert ahead is None if front >= 1.0 else ahead == pytest.approx(env_config.terrain.feature_start_m - front)
+    assert infos[0]["distance"] < told["distance"], "the lead walked before the label came"
+
+
+def test_checkpoints_come_in_order_of_steps_then_the_final_policy_once(tmp_path):
+    import shutil
+
+    stairs = _script("stairs")
+    run = tmp_path / "run"
+    shutil.copytree(KEPT / "up-6", run)
+    for steps, source in ((300, "up-5"), (100, "up-2"), (600, "up-6")):  # the last one is the final policy's copy
+        shutil.copytree(KEPT / source, run / "checkpoints" / f"steps_{steps:09d}")
+    (run / "checkpoints" / "steps_000000900").mkdir()  # an interrupted save: no policy in it
+    assert stairs._with_checkpoints(str(run)) == [str(run / "checkpoints" / "steps_000000100"),
+                                                   str(run / "checkpoints" / "steps_000000300"), str(run)]
+    assert stairs._with_checkpoints("har-walk") == ["har-walk"]
+
+
+def test_stairs_names_the_candidate_with_the_fewest_falls(monkeypatch, capsys):
+    stairs = _script("stairs")
+    monkeypatch.setattr(sys, "argv", ["stairs.py", str(KEPT / "up-6"), str(KEPT / "up-2"), "--rows", "stairs_up",
+                                      "--episodes", "1", "--seed", "2000", "--rise", "0.05"])
+    stairs.main()
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines[:2]] == [str(KEPT / "up-6"), str(KEPT / "up-2")]
+    assert lines[2].startswith("fewest falls (") and "in 1 episodes, seeds 2000 on)" in lines[2]
+    named = lines[2].split(": ", 1)[1].split(", ")
+    fell = {line.split()[0]: "falls 100%" in line for line in lines[:2]}
+    assert named == [m for m in fell if fell[m] == min(fell.values())]
