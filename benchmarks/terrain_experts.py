@@ -12,10 +12,11 @@ stage; this script is that description as code, so that one command rebuilds the
 - ``up``: the stairs-up expert, the tread mode, pace and clock's rate: 1.8M steps from ``walk`` on the adaptive
   2-16 cm curriculum, 900k on 4-16 cm, then three stages walked in by the slope expert on 10-18 cm (the 0.2 s
   blend; the third with half the starts at rest), then the compare's start (run-ups of 0.5-1.0 s, the stairs
-  laid 0.7 m ahead, half the starts at rest);
+  laid 0.7 m ahead, half the starts at rest), then three stages with the stairs laid 0.4 m ahead, where the
+  compare's label finds them (18 checkpoints each, to choose among);
 - ``down``: the stairs-down expert, one tread a step: 1.8M from ``walk`` on 2-16 cm (speed capped at 0.6 m/s),
   900k on 4-16, 900k on 12-18, two stages of 900k with the cap at 0.4 m/s, then short run-ups (0.3-1.2 s,
-  half at rest) and the compare's start;
+  half at rest), the compare's start, and one stage with the stairs 0.4 m ahead;
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
 
@@ -61,6 +62,8 @@ class Stage(NamedTuple):
     steps: int
     settings: tuple
     """Its ``--set`` strings beyond COMMON ({slope} and {climber} stand for those stages' folders)."""
+    checkpoints: Optional[int] = None
+    """Checkpoints it saves (``exo2d train --checkpoints``); None: the preset's 6."""
 
 
 def _emphasis(caps: Dict[str, float]) -> str:
@@ -82,6 +85,12 @@ UP = (  # [1:], the tread mode and the pace, also go with the climber before the
     'activity.choices=["stairs_up"]', _gaits(stairs_up=STAIRS_UP_TREAD_GAIT), _emphasis({"stairs_up": UP_PACE_MPS}))
 WALKED_IN = ("activity.run_up_policy={slope}", "activity.mode_blend_s=0.2")
 COMPARE_START = ("activity.run_up_s=[0.5,1.0]", "activity.terrain_lead_m=0.7", "activity.run_up_share=0.5")
+NEAR_START = ("activity.run_up_s=[0.5,1.0]", "activity.terrain_lead_m=0.4", "activity.run_up_share=0.5")
+"""The compare's start as it is: when its streamed label comes (0.63 s), the first stair is 0.32-0.47 m ahead of
+the front ankle (``benchmarks/stairs.py --handover``), not the 0.7 m of COMPARE_START."""
+CHOOSING_CHECKPOINTS = 18
+"""Checkpoints of the NEAR_START stages, one every 50k steps, to choose among on other seeds (``stairs.py
+--checkpoints --seed 2000``)."""
 
 
 def _down(cap: float) -> tuple:
@@ -97,6 +106,8 @@ CHAINS: Dict[str, List[Stage]] = {
         Stage("up-4", "up-3", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
         Stage("up-5", "up-4", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + ("activity.run_up_share=0.5",)),
         Stage("up-6", "up-5", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + COMPARE_START),
+        *[Stage(f"up-{i}", f"up-{i - 1}", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + NEAR_START,
+                CHOOSING_CHECKPOINTS) for i in (7, 8, 9)],
     ],
     "down": [
         Stage("down-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0]) + adaptive(0.02, 0.16)),
@@ -108,6 +119,8 @@ CHAINS: Dict[str, List[Stage]] = {
               + ("activity.run_up_s=[0.3,1.2]", "activity.run_up_share=0.5")),
         Stage("down-7", "down-6", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN
               + COMPARE_START),
+        Stage("down-8", "down-7", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN
+              + NEAR_START, CHOOSING_CHECKPOINTS),
     ],
     "landing": [
         Stage(f"landing-{i}", init, 900_000,
@@ -134,6 +147,8 @@ def stage_settings(stage: Stage, root: Path) -> List[str]:
 def command(stage: Stage, root: Path, seed: int) -> str:
     words = ["exo2d", "train", "--preset", "har-walk", "--init-from", folder_of(root, stage.init), "--seed",
              str(seed), "--steps", str(stage.steps), "--out", folder_of(root, stage.name)]
+    if stage.checkpoints is not None:
+        words += ["--checkpoints", str(stage.checkpoints)]
     for setting in stage_settings(stage, root):
         words += ["--set", setting]
     return shlex.join(words)
@@ -196,7 +211,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             started = time.perf_counter()
             print(f"{stage.name}: {command(stage, root, args.seed)}", flush=True)
             result = train(preset, out, steps=stage.steps, seed=None if done is not None else args.seed,
-                           progress_bar=False, resume=done is not None, init_from=folder_of(root, stage.init))
+                           progress_bar=False, resume=done is not None, init_from=folder_of(root, stage.init),
+                           checkpoints=stage.checkpoints)
             wall = time.perf_counter() - started
             walls[chain] = walls.get(chain, 0.0) + wall
             print(f"{stage.name}: {result.steps:,} steps in {wall / 60:.1f} min"

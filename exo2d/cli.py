@@ -126,7 +126,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         steps = min(steps, fast_path.STEPS)
     print(f"{what} preset {preset.name!r} for {steps:,} steps into {out} (Ctrl-C saves and stops)")
     result = train(preset, out, steps=steps, seed=args.seed, n_envs=args.n_envs, resume=args.resume,
-                   progress_bar=not args.no_progress, body=body, init_from=args.init_from)
+                   progress_bar=not args.no_progress, body=body, init_from=args.init_from,
+                   checkpoints=args.checkpoints)
     state = "interrupted at" if result.interrupted else "trained"
     print(f"{state} {result.steps:,} steps in {result.wall_s:.0f} s; wrote {out}/policy.zip, progress.csv, "
           f"learning_curve.png, training.gif and checkpoints/")
@@ -390,6 +391,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--set", action="append", metavar="FIELD=VALUE",
                        help="change one env setting of the preset, e.g. reward.c_forward=20 or min_speed_mps=null "
                             "(repeat for more; each is recorded in preset.json)")
+    train.add_argument("--checkpoints", type=_positive_int, metavar="N",
+                       help="checkpoints to save along the way, each with a GIF (default: the preset's)")
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.add_argument("--init-from", metavar="MODEL",

@@ -63,7 +63,18 @@ def test_list_prints_each_stage_as_the_train_command_it_is(capsys, tmp_path):
     assert words[:4] == ["exo2d", "train", "--preset", "har-walk"]
     assert words[words.index("--init-from") + 1] == str(tmp_path / "seed2" / "up-1")
     assert words[words.index("--seed") + 1] == "2" and words[words.index("--steps") + 1] == "900000"
-    assert "terrain.step_rise_range_m=[0.04,0.16]" in words
+    assert "terrain.step_rise_range_m=[0.04,0.16]" in words and "--checkpoints" not in words  # the preset's 6
+    near = shlex.split(lines[[s.name for s in experts.CHAINS["up"]].index("up-7")])
+    assert near[near.index("--checkpoints") + 1] == "18" and "activity.terrain_lead_m=0.4" in near
+
+
+def test_the_near_start_stages_lay_the_stairs_where_the_compare_label_finds_them(tmp_path):
+    near = {s.name: s for chain in ("up", "down") for s in experts.CHAINS[chain] if s.checkpoints}
+    assert sorted(near) == ["down-8", "up-7", "up-8", "up-9"]
+    for stage in near.values():
+        env = with_settings(get_preset("har-walk"), experts.stage_settings(stage, tmp_path)).env_config()
+        assert env.activity.terrain_lead_m == 0.4 and env.activity.run_up_s == (0.5, 1.0)
+        assert env.activity.run_up_share == 0.5 and stage.checkpoints == 18
 
 
 def test_unknown_chain_or_stage_is_refused_by_name(capsys, tmp_path):

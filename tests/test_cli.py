@@ -197,6 +197,21 @@ def test_the_fast_path_copies_the_bundled_result_of_a_training(tmp_path):
     assert again.returncode == 2 and "already holds a trained policy" in again.stderr  # never over a run
 
 
+@pytest.mark.slow  # a real training of 2048 steps, and a GIF per checkpoint
+def test_train_saves_as_many_checkpoints_as_asked(tmp_path):
+    out = tmp_path / "run"
+    result = run("train", "--preset", "walk", "--steps", "2048", "--n-envs", "2", "--checkpoints", "4",
+                 "--no-progress", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    saved = sorted(p.name for p in (out / "checkpoints").glob("steps_*"))
+    assert saved == ["steps_000001024", "steps_000002048"], "at most one a rollout (2 envs x 512 steps)"
+    result = run("train", "--preset", "walk", "--steps", "4096", "--n-envs", "1", "--checkpoints", "2",
+                 "--no-progress", "--out", str(tmp_path / "two"))
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in (tmp_path / "two" / "checkpoints").glob("steps_*")) == ["steps_000002048",
+                                                                                         "steps_000004096"]
+
+
 def test_set_changes_one_env_setting_and_records_it():
     from exo2d.presets import get_preset, with_settings
 
