@@ -124,7 +124,11 @@ def test_each_kept_expert_loads_and_acts_on_its_own_terrain(folder):
     from exo2d.policies import load_policy
 
     policy = load_policy(KEPT / folder)  # weights and statistics as plain data: nothing runs when loaded
-    assert policy.steps >= 900_000
+    checkpoint = folder.split("-")[-1]  # "down-8-651k": a stage's checkpoint, its steps in its name
+    if checkpoint.endswith("k"):
+        assert round(policy.steps / 1000) == int(checkpoint[:-1])
+    else:
+        assert policy.steps >= 900_000
     row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down", "student": "stairs_down"}[folder.split("-")[0]]
     env = Exo2DEnv(config=row_config(policy, row))
     obs, _ = env.reset(seed=0)
