@@ -8,8 +8,8 @@
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
 seeds ``--seed`` on, by default the compare's 1000) of each row in the env ``exo2d compare`` uses
-for it, its gait modes included, but told the true activity from the first step (``exo2d compare`` tells it what the HAR model
-recognises, "walk" until the first window is complete). The stairs attempts in
+for it, its gait modes included, but told the true activity from the first step (``exo2d compare``
+tells it what the HAR model recognises, "walk" until the first window is complete). The stairs attempts in
 docs/reference/training.md were measured with it. Prints falls, speed, distance and time per row,
 and the steps: their mean length (front ankle ahead of the back one at each landing, in m and in
 treads) and how many a second.
@@ -105,8 +105,8 @@ def main() -> None:
                   f"(least {np.min(distances):.2f}), {np.mean([r['time_s'] for r in runs]):.1f} s; steps of "
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
             if args.handover:
-                at = [_at_handover(infos, _evaluation_config(controller.env_values, row, True, 10.0, config))
-                      for infos in episodes]
+                stairs_at = _evaluation_config(controller.env_values, row, True, 10.0, config).terrain.feature_start_m
+                at = [_at_handover(infos, stairs_at) for infos in episodes]
                 ahead = [a for _, a in at if a is not None]
                 print(f"  handed over at {min(t for t, _ in at):.2f}-{max(t for t, _ in at):.2f} s"
                       + (f", the first stair {min(ahead):.2f}-{max(ahead):.2f} m ahead of the front ankle" if ahead
@@ -126,7 +126,8 @@ def _with_checkpoints(model):
     folder = Path(model)
     steps = sorted((folder / "checkpoints").glob("steps_*")) if folder.is_dir() else []
     final = (folder / "policy.zip").read_bytes() if (folder / "policy.zip").is_file() else None
-    return [str(p) for p in steps if (p / "policy.zip").is_file() and (p / "policy.zip").read_bytes() != final] + [model]
+    saved = [p for p in steps if (p / "policy.zip").is_file()]
+    return [str(p) for p in saved if (p / "policy.zip").read_bytes() != final] + [model]
 
 
 def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
@@ -149,11 +150,12 @@ def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
             for k in range(episodes)]
 
 
-def _at_handover(infos, env_config):
+def _at_handover(infos, stairs_at):
     """When an episode's label first said something other than walk (s), and how far the first stair or the slope
-    then was ahead of the front ankle (m; None once it was under it). The episode's own end if it never did."""
+    (at world x ``stairs_at``) then was ahead of the front ankle (m; None once it was under it). The episode's own
+    end if it never did."""
     handover = next((i for i in infos if i["told_activity"] != "walk"), infos[-1])
-    ahead = env_config.terrain.feature_start_m - max(x for x, _ in handover["ankles"])
+    ahead = stairs_at - max(x for x, _ in handover["ankles"])
     return float(handover["time"]), (float(ahead) if ahead > 0 else None)
 
 

@@ -161,7 +161,7 @@ def test_handover_runs_the_lead_until_the_streamed_label_then_the_model(monkeypa
     window_s = 2.56  # the bundled model's windows: no label before the first one is complete
     assert infos[switched]["time"] >= window_s
     env_config = stairs._evaluation_config(model.env_values, "stairs_up", True, 10.0, gentle)
-    at, ahead = stairs._at_handover(infos, env_config)
+    at, ahead = stairs._at_handover(infos, env_config.terrain.feature_start_m)
     told = infos[switched - 1]  # the step whose observation, the first one told stairs, went to the model
     assert told["told_activity"] == "stairs_up" and at == told["time"]
     front = max(x for x, _ in told["ankles"])
