@@ -501,6 +501,16 @@ class Biped:
         ankle_x = np.asarray(state.joints)[:, 2, 0]
         return np.stack([ankle_x + cos * heel[0] - sin * heel[1], ankle_x + cos * toe[0] - sin * toe[1]], axis=1)
 
+    def sole_ends(self, state: BodyState) -> np.ndarray:
+        """World (x, y) of each foot's heel and toe on its sole in ``state``, shape (2, 2, 2): foot, (heel, toe),
+        (x, y)."""
+        ends = self._foot_outline[:2]
+        sin, cos = np.sin(state.foot_angles)[:, None], np.cos(state.foot_angles)[:, None]
+        ankles = np.asarray(state.joints)[:, 2]
+        x = ankles[:, 0:1] + cos * ends[:, 0] - sin * ends[:, 1]
+        y = ankles[:, 1:2] + sin * ends[:, 0] + cos * ends[:, 1]
+        return np.stack([x, y], axis=2)
+
     def motor_impulses(self) -> List[float]:
         """The impulse (N m s) each joint's actuator applied in the last physics step, action order."""
         return [motor.impulse for motor in self.motors]

@@ -20,7 +20,7 @@ from .checks import Finite, Names, Nested, Number, Numbers, OneOf, Positive, Swi
 from .constants import GRAVITY
 from .chipmunk import SpaceStepper, biped_class
 from .errors import Exo2DError
-from .har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm,
+from .har_reward import (HARRewardConfig, grounded_span, har_reward_terms, metabolic_proxy, stability_margin_cm,
                          support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
 from .shaping import CLOCK_MIN_RATE, GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
@@ -982,8 +982,13 @@ class Exo2DEnv(gym.Env):
         accelerations = (now[:, 3:5] - previous.bodies[:, 3:5]) / dt
         angular_accelerations = (now[:, 5] - previous.bodies[:, 5]) / dt
         down = [leg for leg in range(2) if self._contacts[leg] > 0]
-        spans = b.sole_spans(self._state)
-        base = support_base([tuple(spans[leg]) for leg in down])
+        if c.har_reward.ground_support:  # only where there is ground under a sole
+            ends = b.sole_ends(self._state)
+            base = support_base([grounded_span(tuple(ends[leg, 0]), tuple(ends[leg, 1]), self.course.height_at)
+                                 for leg in down])
+        else:
+            spans = b.sole_spans(self._state)
+            base = support_base([tuple(spans[leg]) for leg in down])
         soles = self._world_soles
         ground_y = min(soles[leg] for leg in down) if down else min(soles)
         zmp = zero_moment_point(b.centres_of_mass(self._state), accelerations, b.masses, b.moments,

@@ -15,6 +15,8 @@ numbers, ``exo2d.body.Biped`` measures them):
 * ``S_stability`` (cm): the zero-moment point's margin inside the support base,
   the distance from the ZMP to the nearer edge of the soles on the ground
   (negative outside, ``-clip`` with no foot down), clipped to +-``stability_clip_cm``.
+  With ``ground_support`` a sole counts only where there is ground under it
+  (``grounded_span``): a toe over a stair's edge holds nothing.
   The ZMP is computed from every segment's mass, centre of mass, linear and
   angular acceleration (``zero_moment_point``); while it lies inside the
   support base it coincides with the centre of pressure.
@@ -52,6 +54,10 @@ class HARRewardConfig:
     """w3: reward per cm of ZMP stability margin."""
     stability_clip_cm: NonNegative = 3.0
     """S_stability is clipped to +-this (cm), and is -this with no foot on the ground."""
+    ground_support: bool = False
+    """The support base counts only the part of each sole with ground under it (``grounded_span``), so a ZMP
+    over a toe that juts out past a stair's edge is outside it; False: every sole on the ground counts whole, edge
+    or no edge (earlier releases; where a flat foot stands wholly on the ground the two agree)."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -88,6 +94,27 @@ def support_base(sole_x: Sequence[Tuple[float, float]]) -> Tuple[float, float]:
     if not sole_x:
         return math.nan, math.nan
     return min(min(s) for s in sole_x), max(max(s) for s in sole_x)
+
+
+GROUND_TOLERANCE_M = 0.02
+"""A point of a sole is on the ground when the ground is at most this far below it (m)."""
+SOLE_SAMPLES = 12
+"""Points along each sole at which ``grounded_span`` looks for ground (about 2 cm apart on the 22 cm foot)."""
+
+
+def grounded_span(heel: Tuple[float, float], toe: Tuple[float, float], ground_height,
+                  tolerance_m: float = GROUND_TOLERANCE_M, samples: int = SOLE_SAMPLES) -> Tuple[float, float]:
+    """(rear, front) x of the part of the sole from ``heel`` to ``toe`` (world (x, y)) that has ground under it:
+    the points of the sole at most ``tolerance_m`` above ``ground_height(x)``, of ``samples`` along it. A foot
+    whose toe juts out past a stair's edge is held from its heel to the edge only. With no such point (a sole
+    touching only at a corner between two samples), the one point of the sole nearest the ground."""
+    xs = np.linspace(heel[0], toe[0], samples)
+    gaps = np.linspace(heel[1], toe[1], samples) - np.array([ground_height(float(x)) for x in xs])
+    held = xs[gaps <= tolerance_m]
+    if held.size == 0:
+        nearest = float(xs[int(np.argmin(gaps))])
+        return nearest, nearest
+    return float(held.min()), float(held.max())
 
 
 def stability_margin_cm(zmp_x: float, base: Tuple[float, float], clip_cm: float = 3.0) -> float:
