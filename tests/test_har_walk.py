@@ -15,8 +15,8 @@ from exo2d.activity import ACTIVITIES, ActivityConfig, activity_of_label
 from exo2d.baseline import PDConfig, PDWalker, pd_env_options
 from exo2d.env import EnvConfig, Exo2DEnv, mirrored_name, observation_names
 from exo2d.errors import Exo2DError
-from exo2d.har_reward import (HARRewardConfig, har_reward_terms, metabolic_proxy, stability_margin_cm, support_base,
-                              zero_moment_point)
+from exo2d.har_reward import (HARRewardConfig, grounded_span, har_reward_terms, metabolic_proxy, stability_margin_cm,
+                              support_base, zero_moment_point)
 from exo2d.policies import load_policy
 from exo2d.presets import env_config_from_dict, env_config_to_dict, get_preset
 from exo2d.reward import RewardConfig
@@ -317,6 +317,38 @@ def test_stability_margin_by_hand():
     assert stability_margin_cm(0.06, base, clip_cm=5) == 5.0
     assert stability_margin_cm(math.nan, base) == -3.0
     assert stability_margin_cm(0.0, support_base([])) == -3.0
+
+
+def test_a_sole_is_held_only_where_there_is_ground_under_it():
+    flat, step = (lambda x: 0.0), (lambda x: 0.0 if x < 0.10 else -0.15)  # a stair's edge at x = 0.10
+    assert grounded_span((-0.05, 0.0), (0.17, 0.0), flat) == pytest.approx((-0.05, 0.17))
+    rear, front = grounded_span((-0.05, 0.0), (0.17, 0.0), step)  # the toe juts out 7 cm past the edge
+    assert rear == pytest.approx(-0.05) and 0.08 <= front <= 0.10
+    # a foot on its toes: the heel 5 cm up holds nothing
+    rear, front = grounded_span((-0.05, 0.05), (0.17, 0.0), flat)
+    assert 0.05 <= rear < 0.17 and front == pytest.approx(0.17)
+    # touching at one corner only, between two samples: that point of the sole
+    assert grounded_span((0.0, 0.03), (0.22, 0.05), flat) == pytest.approx((0.0, 0.0))
+
+
+def test_ground_support_puts_a_zmp_over_a_stair_edge_outside_the_base():
+    env = Exo2DEnv(config=EnvConfig(reward_model="har", activity=ActivityConfig(activity="walk")))
+    env.reset(seed=0)
+    edge = max(env.step(np.zeros(6))[4]["ankles"][:, 0]) + 0.05  # the front toe 12 cm past it
+    measured = {}
+    for ground_support in (False, True):
+        env = Exo2DEnv(config=EnvConfig(reward_model="har", har_reward=HARRewardConfig(ground_support=ground_support),
+                                        terrain=Terrain(kind="stairs_down", step_rise_m=0.15, feature_start_m=edge)))
+        env.reset(seed=0)
+        for _ in range(3):
+            _, _, _, _, info = env.step(np.zeros(6))
+        measured[ground_support] = info
+    sole, ground = measured[False], measured[True]
+    assert sole["zmp_x"] == pytest.approx(ground["zmp_x"])  # the same motion: only the measure differs
+    assert sole["support_base"][1] > edge + 0.1 and ground["support_base"][1] <= edge
+    assert sole["support_base"][0] == pytest.approx(ground["support_base"][0])
+    assert edge < ground["zmp_x"] < sole["support_base"][1]  # over the drop: stable by the sole, not by the ground
+    assert sole["stability_cm"] > 0 > ground["stability_cm"]
 
 
 def test_har_reward_terms_are_eq_10():
