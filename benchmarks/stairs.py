@@ -138,13 +138,14 @@ def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
     from exo2d.compare import HAR_LABEL, row_recording
     from exo2d.env import observation_names
     from exo2d.har import HARModel
+    from exo2d.run_up import adapted_lead
 
     if row not in HAR_LABEL:
         raise SystemExit(f"stairs.py: --handover needs a row the HAR model has a label for, not {row!r}")
     config = dataclasses.replace(config, hop_s=hop_s)
-    walker, expert, har = load_policy(lead), controller.policy, HARModel.load(har_path)
-    told_walk = observation_names(_evaluation_config(controller.env_values, row, True, 10.0, config)).index(
-        "activity_walk")
+    env_config = _evaluation_config(controller.env_values, row, True, 10.0, config)
+    walker, expert, har = adapted_lead(lead, env_config), controller.policy, HARModel.load(har_path)
+    told_walk = observation_names(env_config).index("activity_walk")
     switch = dataclasses.replace(controller, policy=lambda obs: walker(obs) if obs[told_walk] > 0.5 else expert(obs))
     return [_run(switch, row, 10.0, config.seed + k, config, row_recording(row, k, config, har), har, "har")[0]
             for k in range(episodes)]

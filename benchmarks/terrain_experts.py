@@ -17,6 +17,11 @@ stage; this script is that description as code, so that one command rebuilds the
 - ``down``: the stairs-down expert, one tread a step: 1.8M from ``walk`` on 2-16 cm (speed capped at 0.6 m/s),
   900k on 4-16, 900k on 12-18, two stages of 900k with the cap at 0.4 m/s, then short run-ups (0.3-1.2 s,
   half at rest), the compare's start, and one stage with the stairs 0.4 m ahead;
+- ``descent`` (not in the default ``--chains``): seven variants of the descent, each 900k steps from down-8's
+  651k checkpoint with 18 checkpoints: ``down-9`` (the control, down-8's settings again), a fall at 30 degrees of
+  tilt, the clock's rate up to +-75 %, a residual of 0.4 rad, a memory of up to 32 steps, a terrain scan (not
+  blind), and the support base only where a sole has ground under it (the training reference's "Going down: where
+  the feet land");
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
 
@@ -97,6 +102,11 @@ def _down(cap: float) -> tuple:
     return ('activity.choices=["stairs_down"]', _gaits(stairs_down=STAIRS_DOWN_GAIT), _emphasis({"stairs_down": cap}))
 
 
+DOWN_8 = _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN + NEAR_START
+"""The settings of down-8, and of the descent's variants before their own change."""
+DESCENT_FROM = "down-8/checkpoints/steps_000651264"
+"""Where the descent's variants start: down-8's checkpoint with the fewest falls on seeds 2000 (``down-8-651k``)."""
+
 CHAINS: Dict[str, List[Stage]] = {
     "slope": [Stage("slope", "walk", 900_000, ('activity.choices=["slope"]', "terrain.slope_range_deg=[-10,10]"))],
     "up": [
@@ -119,8 +129,18 @@ CHAINS: Dict[str, List[Stage]] = {
               + ("activity.run_up_s=[0.3,1.2]", "activity.run_up_share=0.5")),
         Stage("down-7", "down-6", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN
               + COMPARE_START),
-        Stage("down-8", "down-7", 900_000, _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN
-              + NEAR_START, CHOOSING_CHECKPOINTS),
+        Stage("down-8", "down-7", 900_000, DOWN_8, CHOOSING_CHECKPOINTS),
+    ],
+    "descent": [  # the variants of the descent, each 900k from down-8's 651k checkpoint (the kept down-8-651k)
+        Stage(name, DESCENT_FROM, 900_000, DOWN_8 + extra, CHOOSING_CHECKPOINTS) for name, extra in (
+            ("down-9", ()),  # the control: the same settings again
+            ("down-9-tilt30", ("fall_tilt_deg=30",)),
+            ("down-9-clock75", ("clock_rate_action=0.75",)),
+            ("down-9-residual40", ("residual_range_rad=0.4",)),
+            ("down-9-memory32", ("memory_steps=[1,2,4,8,16,24,32]",)),
+            ("down-9-scan", (f"terrain_scan_m={json.dumps([round(0.05 * k - 0.2, 2) for k in range(21)])}",)),
+            ("down-9-ground", ("har_reward.ground_support=true",)),
+        )
     ],
     "landing": [
         Stage(f"landing-{i}", init, 900_000,
@@ -157,7 +177,7 @@ def command(stage: Stage, root: Path, seed: int) -> str:
 def needs(stage: Stage) -> set:
     """The stages ``stage`` stands on: the one it starts from, and the walkers of its run-ups."""
     text = "".join(stage.settings)
-    return ({stage.init} | ({"slope"} if "{slope}" in text else set())
+    return ({stage.init.split("/")[0]} | ({"slope"} if "{slope}" in text else set())
             | ({CLIMBER} if "{climber}" in text else set())) - {"walk"}
 
 
@@ -173,7 +193,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="runs/experts", help="stages go to OUT/seedS/STAGE")
-    parser.add_argument("--chains", default="slope,up,down,landing", help=f"of {', '.join(CHAINS)}, in order")
+    parser.add_argument("--chains", default="slope,up,down,landing",
+                        help=f"of {', '.join(CHAINS)}, in order (descent: the variants, not in the default)")
     parser.add_argument("--through", help="stop after this stage")
     parser.add_argument("--list", action="store_true", help="print the stages' commands and train nothing")
     args = parser.parse_args(argv)

@@ -36,7 +36,7 @@ import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Callable, Dict, List, Mapping, Optional, Union
+from typing import Annotated, Any, Callable, Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -99,13 +99,14 @@ def _activities(env_config: Any) -> List[str]:
     return list(dict.fromkeys(names))
 
 
-def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: the {label} expert") -> None:
+def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: the {label} expert",
+                 ignore: Tuple[str, ...] = ()) -> None:
     """Refuse an expert whose actions would mean something else in the student's env, naming the setting
-    (``who`` names the expert in the message)."""
+    (``who`` names the expert in the message; ``ignore``: fields the caller adapts itself)."""
     from .presets import env_config_from_dict
 
     trained = env_config_from_dict(expert.info["env"])  # its own env (load_policy gave it the student's)
-    for name in CONTROL_FIELDS:
+    for name in (f for f in CONTROL_FIELDS if f not in ignore):
         if getattr(trained, name) != getattr(env_config, name):
             raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) was trained with another {name} than "
                              f"this env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")

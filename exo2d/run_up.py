@@ -37,7 +37,7 @@ class RunUp(gym.Wrapper):
     Args:
         env: an ``Exo2DEnv`` (or a wrapper of one) made with activities (``ActivityConfig(activity=...)``);
             with "random", each episode's activity is drawn from its ``choices`` when the run-up ends.
-        lead: the walking policy, observation -> action (a ``TrainedPolicy`` of this env's layout).
+        lead: the walking policy, observation -> action (``adapted_lead`` makes one act in this env).
         seconds: (low, high) s of the run-up, drawn uniformly with the env's generator.
         label_delay_s: (low, high) s drawn each episode for which, after the activity begins, the policy is
             still told "walk" (the last leg's activity with ``legs``; its mode stays that one's too): the HAR
@@ -136,30 +136,75 @@ class RunUp(gym.Wrapper):
         return obs, info, False
 
 
-def load_lead(env_config: Any, lead: Optional[str] = None) -> Any:
-    """``lead`` (default ``env_config.activity.run_up_policy``) loaded for that env, refused (naming the setting)
-    if its actions would mean something else there."""
+ADAPTABLE_FIELDS = ("residual_range_rad", "clock_rate_action")
+"""The action settings a run-up walker may have narrower than the env it walks in: its actions are rescaled."""
+
+
+class AdaptedLead:
+    """A walking policy acting in an env with more observation entries (a terrain scan, a longer memory) or a wider
+    residual range or clock-rate action than its own: it reads its own entries, by name, and each action is
+    rescaled to ask for the joint offsets (rad) and clock rate it asked for in its own env."""
+
+    def __init__(self, policy: Any, env_config: Any) -> None:
+        from .env import observation_names
+
+        names = list(observation_names(env_config))
+        own = list(policy.info["observation_names"])
+        self.policy = policy
+        self.index = None if own == names else [names.index(name) for name in own]
+        trained = policy.env_config
+        scale = [trained.residual_range_rad / env_config.residual_range_rad] * 6
+        if env_config.clock_rate_action > 0:
+            scale.append(trained.clock_rate_action / env_config.clock_rate_action)
+        self.scale = None if all(k == 1.0 for k in scale) else np.array(scale)
+
+    @property
+    def folder(self) -> Any:
+        """Where the walker was loaded from."""
+        return self.policy.folder
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation)
+        action = self.policy(obs if self.index is None else obs[self.index])
+        return action if self.scale is None else np.clip(action, -1.0, 1.0) * self.scale
+
+
+def adapted_lead(folder: str, env_config: Any, who: str = "the run-up policy", label: str = "walk") -> Any:
+    """The walker in ``folder`` made to act in ``env_config``'s env (``AdaptedLead``), refused, naming the setting,
+    where its actions would mean something else there: another body, control, gait or mode, an observation entry
+    the env has not, or a residual range or clock-rate action wider than the env's."""
     from .distill import check_expert
+    from .env import observation_names
     from .policies import load_policy
 
-    policy = load_policy(lead or env_config.activity.run_up_policy, env_config=env_config)
-    check_expert("walk", policy, env_config, who="the run-up policy")
-    return policy
+    policy = load_policy(folder)  # in its own env: its own observation layout
+    trained, env_names = policy.env_config, set(observation_names(env_config))
+    missing = [name for name in policy.info["observation_names"] if name not in env_names]
+    if missing:
+        raise Exo2DError(f"{who} ({policy.folder}) reads {missing[0]!r}, which this env's observation has not")
+    if trained.action_mode != "residual" and trained.residual_range_rad != env_config.residual_range_rad:
+        raise Exo2DError(f"{who} ({policy.folder}) was trained with another residual_range_rad than this env: "
+                         f"{trained.residual_range_rad!r} there, {env_config.residual_range_rad!r} here")
+    for name in ADAPTABLE_FIELDS:
+        theirs, ours = getattr(trained, name), getattr(env_config, name)
+        if theirs > ours or (theirs == 0) != (ours == 0):
+            raise Exo2DError(f"{who} ({policy.folder}) was trained with a {name} this env cannot rescale to: "
+                             f"{theirs!r} there, {ours!r} here (it may be wider here, not narrower, nor 0 on one side)")
+    check_expert(label, policy, env_config, who=who, ignore=ADAPTABLE_FIELDS)
+    return AdaptedLead(policy, env_config)
+
+
+def load_lead(env_config: Any, lead: Optional[str] = None) -> Any:
+    """``lead`` (default ``env_config.activity.run_up_policy``) made to act in that env (``adapted_lead``)."""
+    return adapted_lead(lead or env_config.activity.run_up_policy, env_config)
 
 
 def load_legs(env_config: Any, legs: Optional[Sequence[Tuple[str, str, Tuple[float, float]]]] = None
               ) -> Tuple[Tuple[str, Any, Tuple[float, float]], ...]:
-    """``legs`` (default ``env_config.activity.run_up_legs``) with each leg's policy loaded for that env and checked
-    as the lead is."""
-    from .distill import check_expert
-    from .policies import load_policy
-
-    loaded = []
-    for name, folder, seconds in (env_config.activity.run_up_legs if legs is None else legs):
-        policy = load_policy(folder, env_config=env_config)
-        check_expert(name, policy, env_config, who=f"the run-up's {name} policy")
-        loaded.append((name, policy, seconds))
-    return tuple(loaded)
+    """``legs`` (default ``env_config.activity.run_up_legs``) with each leg's policy made to act in that env as the
+    lead is."""
+    return tuple((name, adapted_lead(folder, env_config, who=f"the run-up's {name} policy", label=name), seconds)
+                 for name, folder, seconds in (env_config.activity.run_up_legs if legs is None else legs))
 
 
 def run_up_env(env: gym.Env, env_config: Any) -> RunUp:

@@ -1,5 +1,6 @@
 """The benchmark scripts that hold the training docs' recipes: their stages are valid, and they resume."""
 
+import dataclasses
 import importlib.util
 import shlex
 import sys
@@ -33,7 +34,9 @@ STAGES = [s for chain in experts.CHAINS.values() for s in chain]
 def test_every_expert_stage_builds_its_env(stage, tmp_path):
     preset = with_settings(get_preset("har-walk"), experts.stage_settings(stage, tmp_path))
     env = preset.env_config()
-    assert env.memory_steps == (1, 2, 4, 8, 16) and env.clock_rate_action == 0.5
+    variant = {"down-9-memory32": "memory_steps", "down-9-clock75": "clock_rate_action"}.get(stage.name)
+    assert env.memory_steps == ((1, 2, 4, 8, 16, 24, 32) if variant == "memory_steps" else (1, 2, 4, 8, 16))
+    assert env.clock_rate_action == (0.75 if variant == "clock_rate_action" else 0.5)
     assert env.body.max_ankle_torque == 60 and env.terrain.step_run_m == 0.3
     if "{slope}" in "".join(stage.settings):  # walked in by the slope expert's folder, with the short blend
         assert env.activity.run_up_policy == str(tmp_path / "slope") and env.activity.mode_blend_s == 0.2
@@ -48,11 +51,20 @@ def test_the_chains_start_from_walk_or_an_earlier_stage():
             assert stage.init in seen, f"{stage.name} starts from {stage.init}, not trained before it"
             seen.add(stage.name)
     assert experts.CLIMBER in seen
+    for stage in experts.CHAINS["descent"]:  # a checkpoint of down-8, the kept down-8-651k
+        assert stage.init == "down-8/checkpoints/steps_000651264" and experts.needs(stage) == {"down-8", "slope"}
     down = {s.name: with_settings(get_preset("har-walk"), experts.stage_settings(s, Path("r"))).env_config()
             for s in experts.CHAINS["down"]}
     assert down["down-3"].activity.emphasis_of("stairs_down").speed_cap_mps == 0.6
     assert down["down-4"].activity.emphasis_of("stairs_down").speed_cap_mps == 0.4
     assert down["down-7"].activity.terrain_lead_m == 0.7 and down["down-7"].activity.run_up_s == (0.5, 1.0)
+    descent = {s.name: with_settings(get_preset("har-walk"), experts.stage_settings(s, Path("r"))).env_config()
+               for s in experts.CHAINS["descent"]}
+    assert descent["down-9"] == down["down-8"]  # the control
+    assert descent["down-9-tilt30"] == dataclasses.replace(down["down-8"], fall_tilt_deg=30.0)
+    assert descent["down-9-residual40"] == dataclasses.replace(down["down-8"], residual_range_rad=0.4)
+    assert len(descent["down-9-scan"].terrain_scan_m) == 21 and descent["down-9-scan"].terrain_scan_m[-1] == 0.8
+    assert descent["down-9-ground"].har_reward.ground_support and not down["down-8"].har_reward.ground_support
 
 
 def test_list_prints_each_stage_as_the_train_command_it_is(capsys, tmp_path):
@@ -150,7 +162,7 @@ def test_handover_runs_the_lead_until_the_streamed_label_then_the_model(monkeypa
         policy = load_policy("har-walk")
         return lambda obs: (calls.append(name), policy(obs))[1]
 
-    monkeypatch.setattr(stairs, "load_policy", lambda model: counted("lead"))
+    monkeypatch.setattr("exo2d.run_up.adapted_lead", lambda lead, env_config: counted("lead"))
     model = policy_controller("model", load_policy("har-walk"))
     model.policy = counted("model")
     gentle = CompareConfig(stair_rise_m=0.01)  # har-walk keeps walking up them past the first label

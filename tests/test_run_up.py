@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from exo2d.activity import ActivityConfig
-from exo2d.env import Exo2DEnv
+from exo2d.env import MEMORY_ENTRIES, Exo2DEnv
 from exo2d.errors import Exo2DError
 from exo2d.policies import load_policy
 from exo2d.presets import PPOConfig, Preset, env_config_from_dict, get_preset
-from exo2d.run_up import RunUp, load_lead, load_legs
+from exo2d.run_up import RunUp, adapted_lead, load_lead, load_legs
 from exo2d.train import make_vec_env, train
 
 
@@ -152,3 +152,32 @@ def test_a_bad_leg_is_refused_naming_it(legs, match):
         ActivityConfig(activity="walk", run_up_policy="har-walk", run_up_legs=legs)
     with pytest.raises(Exo2DError, match="run_up_legs follow the walking run-up: set ActivityConfig.run_up_policy"):
         ActivityConfig(activity="walk", run_up_legs=(("stairs_up", "har-walk", (1, 2)),))
+
+
+def test_an_adapted_lead_acts_as_in_its_own_env_with_a_scan_a_longer_memory_and_wider_actions():
+    own = load_policy("har-walk").env_config
+    wider = dataclasses.replace(own, terrain_scan_m=(0.2, 0.4), memory_steps=(1, 2, 4), residual_range_rad=0.5)
+    lead, policy = adapted_lead("har-walk", wider), load_policy("har-walk")
+    assert lead.folder == policy.folder
+    env_own, env_wider = Exo2DEnv(config=own), Exo2DEnv(config=wider)
+    obs_own, _ = env_own.reset(seed=3)
+    obs_wider, _ = env_wider.reset(seed=3)
+    assert len(obs_wider) == len(obs_own) + 2 + 3 * len(MEMORY_ENTRIES)
+    for _ in range(20):
+        asked, adapted = np.clip(policy(obs_own), -1, 1), lead(obs_wider)
+        # the same joint offsets in radians: half the action in an env of twice the range
+        np.testing.assert_allclose(adapted * wider.residual_range_rad, asked * own.residual_range_rad, atol=1e-6)
+        obs_own, *_ = env_own.step(asked)
+        obs_wider, *_ = env_wider.step(adapted)
+    same = adapted_lead("har-walk", own)
+    assert same.index is None and same.scale is None  # in its own env it is the policy itself
+
+
+def test_a_lead_is_refused_where_its_actions_or_readings_cannot_be_carried_over():
+    own = load_policy("har-walk").env_config
+    with pytest.raises(Exo2DError, match=r"residual_range_rad this env cannot rescale to: 0.25 there, 0.1 here"):
+        adapted_lead("har-walk", dataclasses.replace(own, residual_range_rad=0.1))
+    with pytest.raises(Exo2DError, match="reads 'activity_walk', which this env's observation has not"):
+        adapted_lead("har-walk", dataclasses.replace(own, activity=ActivityConfig()))
+    with pytest.raises(Exo2DError, match="another servo_gain than this env"):
+        adapted_lead("har-walk", dataclasses.replace(own, servo_gain=5.0))
