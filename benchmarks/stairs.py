@@ -4,7 +4,7 @@
                                 [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]
                                 [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
                                 [--handover LEAD --har HAR_MODEL [--hop 0.2]] [--seed 1000]
-                                [--checkpoints]
+                                [--checkpoints] [--landings]
 
 Each MODEL (a training folder or a bundled policy) walks ``--episodes`` episodes of 10 s (env
 seeds ``--seed`` on, by default the compare's 1000) of each row in the env ``exo2d compare`` uses
@@ -35,6 +35,12 @@ of the walker's front ankle.
 ``--checkpoints`` measures each MODEL's checkpoints as well and names the one with the fewest falls.
 Choose on seeds the report does not use (``--seed 2000 --episodes 60``), then measure the chosen one
 on the compare's seeds: the best of many on the same seeds is flattered by its luck.
+
+``--landings`` adds, on the stairs rows, where each foot lands on its tread (the ankle in the tread's back, middle
+or front third, once both feet are on the flight) and, going down, how often the toe juts out past the tread's
+edge, and how often, with a foot down, the support base reaches past that edge and the ZMP lies past it while
+the stability margin counts it as stable (a ZMP over thin air: ``HARRewardConfig.ground_support`` measures the
+base only where there is ground).
 """
 
 from __future__ import annotations
@@ -70,6 +76,9 @@ def main() -> None:
                                                              "label says walk, MODEL after (see above)")
     parser.add_argument("--har", metavar="HAR_MODEL", help="with --handover: the HAR model that streams the label")
     parser.add_argument("--hop", type=float, default=0.2, help="with --handover: seconds between labels")
+    parser.add_argument("--landings", action="store_true",
+                        help="on stairs rows also print where on its tread each foot lands; going down, how often "
+                             "the toe, the support base and the ZMP lie past a tread's edge")
     parser.add_argument("--checkpoints", action="store_true",
                         help="measure each MODEL's checkpoints too (MODEL/checkpoints/steps_*), and name the one "
                              "with the fewest falls")
@@ -104,8 +113,12 @@ def main() -> None:
                   f"speed {np.mean([r['speed_mps'] for r in runs]):.2f} m/s, distance {np.mean(distances):.2f} m "
                   f"(least {np.min(distances):.2f}), {np.mean([r['time_s'] for r in runs]):.1f} s; steps of "
                   f"{step_length:.2f} m ({step_length / args.run:.1f} treads), {cadence:.2f} a second", flush=True)
+            env_config = _evaluation_config(controller.env_values, row, True, 10.0, config)
+            stairs_at = env_config.terrain.feature_start_m
+            if args.landings and row.startswith("stairs"):
+                found = _landings(episodes, stairs_at, args.run, env_config.body.toe_length)
+                print("  " + _describe_landings(found, args.run, edges=row == "stairs_down"), flush=True)
             if args.handover:
-                stairs_at = _evaluation_config(controller.env_values, row, True, 10.0, config).terrain.feature_start_m
                 at = [_at_handover(infos, stairs_at) for infos in episodes]
                 ahead = [a for _, a in at if a is not None]
                 print(f"  handed over at {min(t for t, _ in at):.2f}-{max(t for t, _ in at):.2f} s"
@@ -115,6 +128,53 @@ def main() -> None:
         fewest = min(falls.values())
         print(f"fewest falls ({fewest} in {args.episodes * len(args.rows.split(','))} episodes, seeds "
               f"{args.seed} on): {', '.join(m for m in models if falls[m] == fewest)}")
+
+
+ON_THE_FLIGHT_M = 0.2
+"""``_landings`` counts a step on the flight once both ankles are this far past the first stair's edge (m)."""
+
+
+def _landings(episodes, stairs_at, run, toe_length):
+    """Where the feet land on the stairs that begin at world x ``stairs_at`` with treads ``run`` long: the ankle's
+    distance into its tread at each touchdown on the flight (m, 0 at the tread's back edge), how many of them put
+    the toe (``toe_length`` ahead of the ankle) past the tread's front edge; and over the steps on the flight with a
+    foot down, how many had the support base reaching past the front edge of the foremost foot's tread, and how
+    many the ZMP past that edge while ``stability_cm`` counted it stable."""
+    into, steps, base_past, zmp_past = [], 0, 0, 0
+    for infos in episodes:
+        was_down = np.zeros(2, dtype=bool)
+        for info in infos:
+            down, ankles = np.asarray(info["foot_contacts"]) > 0, np.asarray(info["ankles"])
+            into += [float((ankles[leg, 0] - stairs_at) % run) for leg in range(2)
+                     if down[leg] and not was_down[leg] and ankles[leg, 0] - stairs_at > ON_THE_FLIGHT_M / 2]
+            was_down = down
+            if down.any() and ankles[:, 0].min() - stairs_at > ON_THE_FLIGHT_M:
+                steps += 1
+                edge = max(stairs_at + np.ceil((ankles[leg, 0] - stairs_at) / run) * run for leg in range(2)
+                           if down[leg])
+                base_past += int(info["support_base"][1] > edge + 0.01)
+                zmp_past += int(info["zmp_x"] > edge and info["stability_cm"] > 0)
+    into = np.asarray(into)
+    return {"into_m": into, "toe_past": int(np.sum(into + toe_length > run)), "steps": steps,
+            "base_past": base_past, "zmp_past": zmp_past}
+
+
+def _describe_landings(found, run, edges=True):
+    """One line of ``_landings``'s findings; ``edges``: with the toe, the base and the ZMP past a tread's edge (going
+    down; going up the front edge is the next riser)."""
+    into = found["into_m"]
+    if into.size == 0:
+        return "landings: none on the flight"
+    thirds = np.histogram(into, bins=3, range=(0.0, run))[0] / into.size
+    line = (f"landings ({into.size}): the ankle in the tread's back, middle and front third {thirds[0]:.0%}, "
+            f"{thirds[1]:.0%}, {thirds[2]:.0%}")
+    if edges:
+        line += f"; the toe past the edge {found['toe_past'] / into.size:.0%}"
+    if edges and found["steps"]:
+        line += (f"; of {found['steps']} steps with a foot down, the support base past the edge in "
+                 f"{found['base_past'] / found['steps']:.0%}, the ZMP past it and counted stable in "
+                 f"{found['zmp_past'] / found['steps']:.0%}")
+    return line
 
 
 def _with_checkpoints(model):

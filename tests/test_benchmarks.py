@@ -206,3 +206,28 @@ def test_stairs_names_the_candidate_with_the_fewest_falls(monkeypatch, capsys):
     named = lines[2].split(": ", 1)[1].split(", ")
     fell = {line.split()[0]: "falls 100%" in line for line in lines[:2]}
     assert named == [m for m in fell if fell[m] == min(fell.values())]
+
+
+def test_landings_say_where_on_the_tread_the_feet_land_and_when_the_zmp_is_over_the_edge():
+    stairs = _script("stairs")
+
+    def step(left, right, down, zmp, base_front, stable):
+        return {"ankles": np.array([[left, 0.0], [right, 0.0]]), "foot_contacts": down, "zmp_x": zmp,
+                "support_base": (min(left, right) - 0.05, base_front), "stability_cm": stable}
+
+    # stairs from x = 1.0, treads of 0.3: the left lands 0.05 into the second tread, the right 0.25 into it
+    episode = [step(1.05, 0.80, (1.0, 1.0), 0.9, 1.2, 1.0),    # standing at the top: no landing on the flight
+               step(1.35, 0.80, (0.0, 1.0), 0.9, 0.97, 1.0),   # the left swings
+               step(1.35, 0.80, (1.0, 1.0), 1.0, 1.5, 2.0),    # it lands; the right still before the flight
+               step(1.35, 1.55, (1.0, 0.0), 1.2, 1.5, 2.0),    # the right swings (both on the flight from here)
+               step(1.35, 1.55, (1.0, 1.0), 1.62, 1.72, 1.5),  # it lands, its toe past the edge at 1.6
+               step(1.35, 1.55, (0.0, 1.0), 1.58, 1.72, 1.0)]  # base past the edge, the ZMP not
+    found = stairs._landings([episode], 1.0, 0.3, 0.17)
+    np.testing.assert_allclose(found["into_m"], [0.05, 0.25])
+    assert found["toe_past"] == 1
+    assert (found["steps"], found["base_past"], found["zmp_past"]) == (3, 2, 1)
+    line = stairs._describe_landings(found, 0.3)
+    assert "back, middle and front third 50%, 0%, 50%" in line and "toe past the edge 50%" in line
+    assert "of 3 steps with a foot down, the support base past the edge in 67%, the ZMP past it and counted " \
+           "stable in 33%" in line
+    assert "toe" not in stairs._describe_landings(found, 0.3, edges=False)
