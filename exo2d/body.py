@@ -496,10 +496,7 @@ class Biped:
 
     def sole_spans(self, state: BodyState) -> np.ndarray:
         """World (heel x, toe x) of each foot's sole in ``state``, shape (2, 2)."""
-        heel, toe = self._foot_outline[0], self._foot_outline[1]
-        sin, cos = np.sin(state.foot_angles), np.cos(state.foot_angles)
-        ankle_x = np.asarray(state.joints)[:, 2, 0]
-        return np.stack([ankle_x + cos * heel[0] - sin * heel[1], ankle_x + cos * toe[0] - sin * toe[1]], axis=1)
+        return self.sole_ends(state)[:, :, 0]
 
     def sole_ends(self, state: BodyState) -> np.ndarray:
         """World (x, y) of each foot's heel and toe on its sole in ``state``, shape (2, 2, 2): foot, (heel, toe),
