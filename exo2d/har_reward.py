@@ -34,7 +34,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .checks import NonNegative, validate
+from .checks import NonNegative, Switch, validate
 from .constants import GRAVITY
 
 HAR_TERM_NAMES = ("v_forward", "metabolic", "stability")
@@ -54,7 +54,7 @@ class HARRewardConfig:
     """w3: reward per cm of ZMP stability margin."""
     stability_clip_cm: NonNegative = 3.0
     """S_stability is clipped to +-this (cm), and is -this with no foot on the ground."""
-    ground_support: bool = False
+    ground_support: Switch = False
     """The support base counts only the part of each sole with ground under it (``grounded_span``), so a ZMP
     over a toe that juts out past a stair's edge is outside it; False: every sole on the ground counts whole, edge
     or no edge (earlier releases; where a flat foot stands wholly on the ground the two agree)."""
