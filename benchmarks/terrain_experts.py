@@ -182,11 +182,12 @@ def needs(stage: Stage) -> set:
 
 
 def steps_done(folder: Path) -> Optional[int]:
-    """How many steps the training in ``folder`` has saved (None: no training there)."""
+    """How many steps the training in ``folder`` has saved, in its model or its last checkpoint (None: none)."""
     from exo2d.model_files import saved_steps
-    from exo2d.train import MODEL_FILE
+    from exo2d.train import MODEL_FILE, resume_point
 
-    return saved_steps(folder / MODEL_FILE) if (folder / MODEL_FILE).is_file() else None
+    point = resume_point(folder)
+    return None if point is None else saved_steps(point / MODEL_FILE)
 
 
 def main(argv: Optional[List[str]] = None) -> int:

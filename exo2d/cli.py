@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import List, Optional
 
 from . import __version__
@@ -100,7 +101,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if args.resume:
             raise Exo2DError("a resumed run keeps its own settings: leave out --set")
         preset = with_settings(preset, args.set)  # a bad setting is refused before torch is even imported
-    from .train import bundled_stand_in, check_out_folder, copy_bundled_result, train
+    from .train import bundled_stand_in, check_out_folder, copy_bundled_result, resume_point, train
     out = args.out or f"runs/{preset.name}"
     steps = args.steps if args.steps is not None else preset.total_timesteps
     what = "resuming" if args.resume else "training"
@@ -125,6 +126,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
               f"{fast_path.STEPS:,} of its {steps:,} steps (a quick check, not a walker)")
         steps = min(steps, fast_path.STEPS)
     print(f"{what} preset {preset.name!r} for {steps:,} steps into {out} (Ctrl-C saves and stops)")
+    point = resume_point(out) if args.resume else None
+    if point is not None and point != Path(out):
+        print(f"  from its last checkpoint, {point.name}: the run was stopped before it could save")
     result = train(preset, out, steps=steps, seed=args.seed, n_envs=args.n_envs, resume=args.resume,
                    progress_bar=not args.no_progress, body=body, init_from=args.init_from,
                    checkpoints=args.checkpoints)

@@ -12,8 +12,9 @@
   captioned with the steps and the distance walked.
 
 Every file is written to a temporary name and moved into place, so a
-checkpoint is never half-written. Ctrl-C saves the model and stops;
-``resume=True`` continues from ``policy.zip`` up to the new total.
+checkpoint is never half-written. Ctrl-C and SIGTERM save the model and stop;
+``resume=True`` continues from ``policy.zip`` up to the new total, or from the
+last checkpoint if the run was killed before it could save (``resume_point``).
 """
 
 from __future__ import annotations
@@ -358,11 +359,53 @@ def copy_bundled_result(source: Path, out: Union[str, os.PathLike]) -> Path:
     return folder
 
 
+def resume_point(folder: Union[str, os.PathLike]) -> Optional[Path]:
+    """The folder a run in ``folder`` resumes from (None: nothing to resume).
+
+    That is the run's own saved model (``policy.zip``, written when training
+    ends, at Ctrl-C or SIGTERM), or its last whole checkpoint if that has more
+    steps: a run killed before it could save (a power cut, ``kill -9``, a
+    session's hard end) resumes from the checkpoint and loses only the steps
+    after it. A checkpoint is whole once its model, statistics and preset are
+    all on disk (each is written atomically, the preset last).
+    """
+    from .model_files import saved_steps
+
+    folder = Path(folder)
+    points = [folder] if (folder / MODEL_FILE).is_file() and (folder / NORMALIZE_FILE).is_file() else []
+    points += [c for c in sorted((folder / "checkpoints").glob("steps_*"))
+               if all((c / name).is_file() for name in (MODEL_FILE, NORMALIZE_FILE, PRESET_FILE))]
+    if not points:
+        return None
+    steps = [saved_steps(point / MODEL_FILE) for point in points]
+    return points[int(np.argmax(steps))]  # the first of the most steps: the run's own model on a tie
+
+
+def _drop_progress_after(folder: Path, steps: int) -> None:
+    """Rewrite progress.csv without the rows logged after ``steps`` (the steps a resumed run trains again)."""
+    path = folder / "progress.csv"
+    if not path.is_file():
+        return
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(handle)
+        fields, rows = reader.fieldnames, list(reader)
+    kept = [row for row in rows if int(row["steps"]) <= steps]
+    if fields and len(kept) < len(rows):
+        def write(tmp: str) -> None:
+            with open(tmp, "w", newline="") as out:
+                writer = csv.DictWriter(out, fieldnames=fields)
+                writer.writeheader()
+                writer.writerows(kept)
+
+        write_atomically(path, write)
+
+
 def check_out_folder(folder: Union[str, os.PathLike], resume: bool = False) -> None:
     """Refuse, before any work, a folder that already holds a run (without ``resume``) or holds none (with it)."""
     folder = Path(folder)
-    if resume and not (folder / MODEL_FILE).is_file():
-        raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE})")
+    if resume and resume_point(folder) is None:
+        raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE}, and no whole checkpoint in "
+                         f"{folder / 'checkpoints'})")
     if not resume and (folder / MODEL_FILE).exists():
         raise Exo2DError(f"{folder} already holds a trained policy: use --resume to continue it, or another --out")
     if not resume and (folder / "progress.csv").exists():
@@ -405,7 +448,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     if resume:
         if body is not None:
             raise Exo2DError("a resumed run keeps the body it was trained with: leave out the body (--height, --mass)")
-        info = json.loads((folder / PRESET_FILE).read_text())
+        point = resume_point(folder)
+        info = json.loads((point / PRESET_FILE).read_text())  # a checkpoint's: with the reference gait it had
         if "distillation" in info:  # exo2d.distill wrote it: no PPO run to continue
             raise Exo2DError(f"{folder} holds a distilled policy, not a PPO run to resume: fine-tune it with "
                              f"--init-from {folder} and another --out")
@@ -443,19 +487,18 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
     vec = make_vec_env(env_config, ppo_config, seed)
     try:
         if resume:  # a new model with the run's own settings, its weights and statistics read back (no pickles)
-            if not (folder / NORMALIZE_FILE).is_file():
-                raise Exo2DError(f"{folder}: no {NORMALIZE_FILE} to resume from (a folder from an older exo2d?)")
-            vec = restore_vec_normalize(vec, load_statistics(folder / NORMALIZE_FILE))
+            vec = restore_vec_normalize(vec, load_statistics(point / NORMALIZE_FILE))
             model = _new_model(vec, ppo_config, seed)
             try:
-                model.set_parameters(str(folder / MODEL_FILE), exact_match=True, device="cpu")
+                model.set_parameters(str(point / MODEL_FILE), exact_match=True, device="cpu")
             except Exception as exc:  # weights of another network, or a broken zip
-                raise Exo2DError(f"{folder / MODEL_FILE}: cannot be read to resume ({type(exc).__name__}: "
+                raise Exo2DError(f"{point / MODEL_FILE}: cannot be read to resume ({type(exc).__name__}: "
                                  f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
-            model.num_timesteps = saved_steps(folder / MODEL_FILE)
+            model.num_timesteps = saved_steps(point / MODEL_FILE)
             done_before = model.num_timesteps
             if done_before >= total:
                 raise Exo2DError(f"{folder} has already trained {done_before:,} steps; ask for more with --steps")
+            _drop_progress_after(folder, done_before)
             start_wall = _last_wall(folder)
         else:
             vec = VecNormalize(vec, norm_obs=True, norm_reward=ppo_config.normalize_reward, gamma=ppo_config.gamma)

@@ -85,6 +85,37 @@ def test_resume_continues_the_step_count(tmp_path):
     assert cli.returncode == 2 and cli.stdout == "" and "progress.csv" in cli.stderr
 
 
+def test_a_run_killed_before_it_saved_resumes_from_its_last_checkpoint(tmp_path, trained):
+    import shutil
+
+    from exo2d.train import resume_point
+
+    folder = tmp_path / "killed"
+    shutil.copytree(trained[0], folder)
+    assert resume_point(folder) == folder  # the run's own model, on a tie with its last checkpoint
+    # an older policy.zip (saved at a Ctrl-C, resumed, then killed) loses to a later checkpoint
+    shutil.copyfile(folder / "checkpoints" / "steps_000001024" / "policy.zip", folder / "policy.zip")
+    assert resume_point(folder) == folder / "checkpoints" / "steps_000002048"
+    # killed (kill -9, a power cut) after the first checkpoint, before it could save: no model of its own,
+    # a half-written second checkpoint (no preset yet), and progress logged past the checkpoint
+    for name in ("policy.zip", "normalize.json", "checkpoints/steps_000002048/preset.json"):
+        (folder / name).unlink()
+    assert resume_point(folder) == folder / "checkpoints" / "steps_000001024"
+    with pytest.raises(Exo2DError, match="holds another run's progress.csv: use --resume"):
+        train(tiny(), folder, steps=2048, progress_bar=False)
+    result = train(tiny(), folder, steps=2048, resume=True, progress_bar=False, gif_seconds=0.2)
+    assert result.steps == 2048 and load_policy(folder).steps == 2048
+    steps = [int(r.split(",")[0]) for r in (folder / "progress.csv").read_text().splitlines()[1:]]
+    assert steps == [512, 1024, 1536, 2048]  # the rows after the checkpoint dropped, then trained again
+    assert (folder / "checkpoints" / "steps_000002048" / "preset.json").is_file()  # rewritten whole
+    # nothing whole to resume from: refused by name before any work
+    empty = tmp_path / "empty"
+    (empty / "checkpoints" / "steps_000001024").mkdir(parents=True)
+    (empty / "progress.csv").write_text("steps,wall_s\n512,1.0\n")
+    with pytest.raises(Exo2DError, match="nothing to resume .no policy.zip, and no whole checkpoint"):
+        train(tiny(), empty, steps=2048, resume=True, progress_bar=False)
+
+
 def test_a_policy_of_another_observation_layout_is_refused(tmp_path, trained):
     folder, _ = trained
     other = tmp_path / "other"
