@@ -1,8 +1,9 @@
-"""Why a policy falls on stairs up: its stance ankle, its centre of mass and its motors, step by step.
+"""Why a policy falls on stairs: its stance ankle, its centre of mass and its motors, step by step.
 
-    python benchmarks/stairs_falls.py MODEL [--rise 0.08] [--run 0.30] [--episodes 5] [--last 0.6]
+    python benchmarks/stairs_falls.py MODEL [--row stairs_up|stairs_down] [--rise 0.08] [--run 0.30]
+        [--episodes 5] [--last 0.6]
 
-Each MODEL walks ``--episodes`` episodes of up to 10 s (env seeds 1000 on) of the stairs-up row in
+Each MODEL walks ``--episodes`` episodes of up to 10 s (env seeds 1000 on) of the stairs-up (or ``--row``) row in
 the env ``exo2d compare`` uses, told the true activity (as ``benchmarks/stairs.py``). Per episode
 it prints, over the single-support steps, how often the stance ankle was at its dorsiflexion limit
 and each motor at its torque limit (the torque read from the motor's impulse in the control
@@ -37,6 +38,7 @@ AT_CLIP = 0.98
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("model", metavar="MODEL")
+    parser.add_argument("--row", choices=("stairs_up", "stairs_down"), default="stairs_up")
     parser.add_argument("--rise", type=float, default=0.08, help="stair rise (m; default 0.08)")
     parser.add_argument("--run", type=float, default=0.30, help="stair tread (m; default 0.30)")
     parser.add_argument("--episodes", type=int, default=5)
@@ -44,12 +46,12 @@ def main() -> None:
     args = parser.parse_args()
     controller = policy_controller(args.model, load_policy(args.model))
     config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run)
-    env = Exo2DEnv(config=_evaluation_config(controller.env_values, "stairs_up", controller.told, 10.0, config))
+    env = Exo2DEnv(config=_evaluation_config(controller.env_values, args.row, controller.told, 10.0, config))
     body = env.config.body
     dorsiflexion_limit = body.ankle_range_deg[1]
     limits = body.max_torques
     substep = 1.0 / env.config.physics_hz
-    print(f"{args.model}: {args.rise:g} m stairs up; ankle dorsiflexion limit {dorsiflexion_limit:g} deg, "
+    print(f"{args.model}: {args.rise:g} m {args.row.replace('_', ' ')}; ankle dorsiflexion limit {dorsiflexion_limit:g} deg, "
           f"motors {limits[:3].tolist()} N m (hip, knee, ankle), sole {-body.heel_length:+.2f} to "
           f"{body.toe_length:+.2f} m of the ankle")
     emitted = []
