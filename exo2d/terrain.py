@@ -39,6 +39,9 @@ early having gained less than this many stairs of height."""
 RISE_RANGE = Interval(closed=True, within=(0.0, 1.0), optional=True)
 """A curriculum of stair heights: None, or (low, high) m with 0 <= low <= high <= 1."""
 
+RUN_RANGE = Interval(closed=True, within=(0.05, 5.0), optional=True)
+"""A range of tread depths: None, or (low, high) m with 0.05 <= low <= high <= 5."""
+
 SLOPE_RANGE = Interval(closed=True, within=(-44.0, 44.0), optional=True)
 """A range of slopes: None, or (low, high) degrees with -44 <= low <= high <= 44."""
 
@@ -78,6 +81,9 @@ class Terrain:
     slope_range_deg: Annotated[Optional[Tuple[float, float]], SLOPE_RANGE] = None
     """Training: draw each episode's incline uniformly from (low, high) degrees, e.g. (-10, 10) for slopes up and
     down under the one "slope" activity; None: always ``slope_deg``."""
+    step_run_range_m: Annotated[Optional[Tuple[float, float]], RUN_RANGE] = None
+    """Training: draw each episode's tread depth uniformly from (low, high) m, as Siekmann et al. 2021 randomise
+    their stairs, so that a blind policy cannot walk them by one rhythm; None: always ``step_run_m``."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -89,7 +95,8 @@ class Terrain:
 
     def course(self, rng: Optional[np.random.Generator] = None, rise_m: Optional[float] = None) -> "Course":
         """A new ``Course`` of this terrain (one per episode); ``rng`` draws the stair height of a curriculum, or
-        ``rise_m`` (an adaptive curriculum's height) sets it; ``rng`` also draws the incline of a slope range."""
+        ``rise_m`` (an adaptive curriculum's height) sets it; ``rng`` also draws the incline of a slope range and
+        the tread of a tread range."""
         terrain = self
         if rise_m is not None:
             terrain = replace(terrain, step_rise_m=float(rise_m), step_rise_range_m=None, step_rise_increment_m=None)
@@ -99,6 +106,9 @@ class Terrain:
         if self.slope_range_deg is not None and rng is not None:
             low, high = self.slope_range_deg
             terrain = replace(terrain, slope_deg=float(rng.uniform(low, high)), slope_range_deg=None)
+        if self.step_run_range_m is not None and rng is not None:  # drawn last: the other draws stay as they were
+            low, high = self.step_run_range_m
+            terrain = replace(terrain, step_run_m=float(rng.uniform(low, high)), step_run_range_m=None)
         return Course(terrain)
 
     # A Terrain also answers like the course it starts, for code that only draws or measures.

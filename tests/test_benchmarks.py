@@ -65,6 +65,8 @@ def test_the_chains_start_from_walk_or_an_earlier_stage():
     assert descent["down-9-residual40"] == dataclasses.replace(down["down-8"], residual_range_rad=0.4)
     assert len(descent["down-9-scan"].terrain_scan_m) == 21 and descent["down-9-scan"].terrain_scan_m[-1] == 0.8
     assert descent["down-9-ground"].har_reward.ground_support and not down["down-8"].har_reward.ground_support
+    assert descent["down-9-treads"] == dataclasses.replace(
+        down["down-8"], terrain=dataclasses.replace(down["down-8"].terrain, step_run_range_m=(0.26, 0.4)))
 
 
 def test_list_prints_each_stage_as_the_train_command_it_is(capsys, tmp_path):

@@ -775,6 +775,35 @@ def test_a_slope_range_draws_each_episodes_incline_up_or_down_and_evaluation_kee
         Terrain(slope_range_deg=(10.0, -10.0))
 
 
+def test_a_tread_range_draws_each_episodes_tread_and_evaluation_keeps_the_stated_one():
+    config = get_preset("har-walk").env_config(max_episode_seconds=1.0)
+    config = dataclasses.replace(config, activity=dataclasses.replace(config.activity, choices=("stairs_down",)),
+                                 terrain=dataclasses.replace(config.terrain, step_run_range_m=(0.26, 0.40)))
+    env = Exo2DEnv(config=config)
+    treads = []
+    for seed in range(12):
+        env.reset(seed=seed)
+        tread = env.course.terrain.step_run_m
+        assert 0.26 <= tread <= 0.40
+        start = config.terrain.feature_start_m  # the ground really has that tread: one riser every tread
+        heights = [env.course.height_at(start + tread * (k + 0.5)) for k in range(4)]
+        rise = env.course.terrain.step_rise_m
+        assert rise > 0 and np.diff(heights) == pytest.approx([-rise] * 3, abs=1e-9)
+        assert env.course.height_at(start + tread * 0.98) == pytest.approx(heights[0], abs=1e-9)
+        treads.append(tread)
+    assert max(treads) - min(treads) > 0.07
+    env.reset(seed=3)
+    assert env.course.terrain.step_run_m == treads[3]  # same seed, same tread
+    assert Exo2DEnv(config=config.for_evaluation()).config.terrain.step_run_range_m is None
+    # a range set draws nothing else differently: the same stairs heights as without it
+    plain = dataclasses.replace(config.terrain, step_run_range_m=None, step_rise_range_m=(0.1, 0.18))
+    ranged = dataclasses.replace(plain, step_run_range_m=(0.26, 0.40))
+    assert (plain.course(np.random.default_rng(5)).terrain.step_rise_m
+            == ranged.course(np.random.default_rng(5)).terrain.step_rise_m)
+    with pytest.raises(Exo2DError, match="step_run_range_m"):
+        Terrain(step_run_range_m=(0.4, 0.3))
+
+
 def test_an_activity_schedule_sets_the_label_before_the_steps_observation():
     """set_activity_schedule: the env asks the schedule after each step; the returned observation shows its label."""
     env = Exo2DEnv(activity=ActivityConfig(activity="walk"))
