@@ -17,11 +17,12 @@ stage; this script is that description as code, so that one command rebuilds the
 - ``down``: the stairs-down expert, one tread a step: 1.8M from ``walk`` on 2-16 cm (speed capped at 0.6 m/s),
   900k on 4-16, 900k on 12-18, two stages of 900k with the cap at 0.4 m/s, then short run-ups (0.3-1.2 s,
   half at rest), the compare's start, and one stage with the stairs 0.4 m ahead;
-- ``descent`` (not in the default ``--chains``): eight variants of the descent, each 900k steps from down-8's
+- ``descent`` (not in the default ``--chains``): nine variants of the descent, each 900k steps from down-8's
   651k checkpoint with 18 checkpoints: ``down-9`` (the control, down-8's settings again), a fall at 30 degrees of
   tilt, the clock's rate up to +-75 %, a residual of 0.4 rad, a memory of up to 32 steps, a terrain scan (not
-  blind), the support base only where a sole has ground under it, and each episode's tread drawn from 26-40 cm
-  (the training reference's "Going down: where the feet land");
+  blind), the support base only where a sole has ground under it, each episode's tread drawn from 26-40 cm, and a
+  cost for sole over a stair's edge (``GaitConfig.foothold_weight``; the training reference's "Going down: where
+  the feet land");
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
 
@@ -141,6 +142,7 @@ CHAINS: Dict[str, List[Stage]] = {
             ("down-9-scan", (f"terrain_scan_m={json.dumps([round(0.05 * k - 0.2, 2) for k in range(21)])}",)),
             ("down-9-ground", ("har_reward.ground_support=true",)),
             ("down-9-treads", ("terrain.step_run_range_m=[0.26,0.4]",)),  # each episode's tread drawn
+            ("down-9-foothold", ("gait.foothold_weight=50",)),  # a cost for sole over a stair's edge
         )
     ],
     "landing": [

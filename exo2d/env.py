@@ -20,10 +20,10 @@ from .checks import Finite, Names, Nested, Number, Numbers, OneOf, Positive, Swi
 from .constants import GRAVITY
 from .chipmunk import SpaceStepper, biped_class
 from .errors import Exo2DError
-from .har_reward import (HARRewardConfig, grounded_span, har_reward_terms, metabolic_proxy, stability_margin_cm,
-                         support_base, zero_moment_point)
+from .har_reward import (HARRewardConfig, grounded_span, har_reward_terms, metabolic_proxy, sole_over_drop_m,
+                         stability_margin_cm, support_base, zero_moment_point)
 from .reward import TERM_NAMES, RewardConfig, reward_terms
-from .shaping import CLOCK_MIN_RATE, GaitConfig, r_imitation, r_slip, reference_pose, swing_leg
+from .shaping import CLOCK_MIN_RATE, GaitConfig, r_foothold, r_imitation, r_slip, reference_pose, swing_leg
 from .terrain import STAIRS_TO_STAY, Course, Terrain
 
 ACTION_MODES = ("torque", "position", "residual")
@@ -674,6 +674,11 @@ class Exo2DEnv(gym.Env):
                 terms["imitation"] = r_imitation(self._state.joint_angles, reference, c.gait)
             if c.gait.slip_weight > 0:
                 terms["slip"] = r_slip(self._slip, self._contacts, c.gait)
+            if c.gait.foothold_weight > 0:
+                ends = self.biped.sole_ends(self._state)
+                overhangs = [sole_over_drop_m(tuple(ends[leg, 0]), tuple(ends[leg, 1]), self.course.height_at)
+                             for leg in range(2)]
+                terms["foothold"] = r_foothold(overhangs, self._contacts, c.gait)
         if c.reward_model != "case_report":
             m = self._measures
             terms.update(har_reward_terms(m["v_forward_mps"], m["metabolic_w_per_kg"], m["stability_cm"], c.har_reward,

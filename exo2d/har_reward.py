@@ -117,6 +117,29 @@ def grounded_span(heel: Tuple[float, float], toe: Tuple[float, float], ground_he
     return float(held.min()), float(held.max())
 
 
+DROP_M = 0.05
+"""Ground this much lower than the ground a sole stands on is a drop (a stair's riser, not a 10 degree slope,
+which falls 3.9 cm along the 22 cm foot)."""
+
+
+def sole_over_drop_m(heel: Tuple[float, float], toe: Tuple[float, float], ground_height,
+                     drop_m: float = DROP_M, tolerance_m: float = GROUND_TOLERANCE_M,
+                     samples: int = SOLE_SAMPLES) -> float:
+    """How much of the sole from ``heel`` to ``toe`` (world (x, y), m of its length) lies over a drop: over ground
+    more than ``drop_m`` lower than the highest ground the sole stands on (its points at most ``tolerance_m``
+    above it, as ``grounded_span``), as the share of its ``samples`` points there. A toe out past a stair's edge going down, or a heel hanging off one; 0 on
+    level ground or a slope, and for a heel lifted at push-off (the ground under it is where it was). 0 too for a
+    sole that stands on no sampled point."""
+    xs = np.linspace(heel[0], toe[0], samples)
+    ground = np.array([ground_height(float(x)) for x in xs])
+    held = np.linspace(heel[1], toe[1], samples) - ground <= tolerance_m
+    if not held.any():
+        return 0.0
+    over = ground < ground[held].max() - drop_m
+    length = float(np.hypot(toe[0] - heel[0], toe[1] - heel[1]))
+    return length * float(over.mean())
+
+
 def stability_margin_cm(zmp_x: float, base: Tuple[float, float], clip_cm: float = 3.0) -> float:
     """S_stability = min(x_zmp - rear, front - x_zmp) in cm, clipped to +-clip; -clip with no support or no ZMP."""
     rear, front = base

@@ -85,6 +85,9 @@ class GaitConfig:
     one: a step of one tread, the hip and knee flexed about 60 degrees at landing, the knee 95 in swing."""
     slip_weight: NonNegative = 0.0
     """Weight of R_slip = -w * sum over feet on the ground of the sole's slip speed (m/s) per step."""
+    foothold_weight: NonNegative = 0.0
+    """Weight of R_foothold = -w * the length of sole (m) held over a drop (a stair's edge), summed over the feet
+    on the ground, per step (``har_reward.sole_over_drop_m``): a foot on stairs should stand on its tread."""
     start_ramp_s: Annotated[float, Number(ge=0, le=10)] = 0.0
     """Seconds over which the reference grows, at an episode's start, from standing (every joint at 0) to the whole
     gait (a person's gait initiation); 0: the whole gait from the first step."""
@@ -275,6 +278,12 @@ def r_imitation(angles: Sequence[float], reference: Sequence[float], config: Gai
 def r_slip(slip_speeds: Sequence[float], contacts: Sequence[float], config: GaitConfig) -> float:
     """R_slip = -w * sum over feet on the ground of their slip speed (m/s): a planted foot should not slide."""
     return -config.slip_weight * float(sum(abs(v) for v, c in zip(slip_speeds, contacts) if c > 0))
+
+
+def r_foothold(overhangs_m: Sequence[float], contacts: Sequence[float], config: GaitConfig) -> float:
+    """R_foothold = -w * sum over feet on the ground of the length of their sole over a drop (m): a foot whose toe
+    juts out past a stair's edge stands on the edge, and tips over it."""
+    return -config.foothold_weight * float(sum(o for o, c in zip(overhangs_m, contacts) if c > 0))
 
 
 def swing_leg(phase: float, stance_fraction: float = 0.6) -> int:

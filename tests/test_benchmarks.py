@@ -67,6 +67,8 @@ def test_the_chains_start_from_walk_or_an_earlier_stage():
     assert descent["down-9-ground"].har_reward.ground_support and not down["down-8"].har_reward.ground_support
     assert descent["down-9-treads"] == dataclasses.replace(
         down["down-8"], terrain=dataclasses.replace(down["down-8"].terrain, step_run_range_m=(0.26, 0.4)))
+    assert descent["down-9-foothold"] == dataclasses.replace(
+        down["down-8"], gait=dataclasses.replace(down["down-8"].gait, foothold_weight=50.0))
 
 
 def test_list_prints_each_stage_as_the_train_command_it_is(capsys, tmp_path):

@@ -351,6 +351,37 @@ def test_ground_support_puts_a_zmp_over_a_stair_edge_outside_the_base():
     assert sole["stability_cm"] > 0 > ground["stability_cm"]
 
 
+def test_a_sole_over_a_drop_is_measured_and_costs_its_length():
+    from exo2d.har_reward import sole_over_drop_m
+    from exo2d.shaping import GaitConfig, r_foothold
+
+    flat, step = (lambda x: 0.0), (lambda x: 0.0 if x < 0.10 else -0.15)  # a stair's edge at x = 0.10
+    slope = lambda x: -x * math.tan(math.radians(10.0))  # noqa: E731
+    assert sole_over_drop_m((-0.05, 0.0), (0.17, 0.0), flat) == 0.0
+    assert sole_over_drop_m((-0.05, 0.0), (0.17, 0.0), slope) == 0.0  # a slope is no drop
+    over = sole_over_drop_m((-0.05, 0.0), (0.17, 0.0), step)  # the toe 7 cm out past the edge
+    assert 0.05 <= over <= 0.09
+    assert sole_over_drop_m((-0.05, 0.05), (0.17, 0.0), flat) == 0.0  # a heel lifted at push-off is not over a drop
+    assert sole_over_drop_m((0.12, 0.3), (0.34, 0.3), step) == 0.0  # in the air: stands on nothing
+    config = GaitConfig(foothold_weight=50.0)
+    assert r_foothold([over, 0.1], [1.0, 0.0], config) == pytest.approx(-50.0 * over)  # only the feet down count
+    # in the env: the front toe 12 cm out past a stair's edge costs, on level ground nothing does
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk")))
+    env.reset(seed=0)
+    edge = max(env.step(np.zeros(6))[4]["ankles"][:, 0]) + 0.05
+    costs = {}
+    for kind in ("flat", "stairs_down"):
+        env = Exo2DEnv(config=EnvConfig(gait=config, terrain=Terrain(kind=kind, step_rise_m=0.15,
+                                                                      feature_start_m=edge)))
+        env.reset(seed=0)
+        for _ in range(3):
+            _, reward, _, _, info = env.step(np.zeros(6))
+        costs[kind] = info["reward_terms"]["foothold"]
+        assert reward == pytest.approx(sum(info["reward_terms"].values()))
+    assert costs["flat"] == 0.0
+    assert -50.0 * 0.14 <= costs["stairs_down"] <= -50.0 * 0.08
+
+
 def test_har_reward_terms_are_eq_10():
     terms = har_reward_terms(1.2, 5.1, 4.5, HARRewardConfig())
     assert sum(terms.values()) == pytest.approx(1.0 * 1.2 - 0.5 * 5.1 + 0.8 * 4.5)
