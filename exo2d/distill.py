@@ -50,7 +50,8 @@ CONTROL_FIELDS = ("body", "control_hz", "physics_hz", "action_mode", "servo_gain
                   "servo_feedforward", "alternate_legs", "switch_rule", "switch_period_s", "min_swing_s",
                   "max_swing_s", "touchdown_ahead_m", "first_moving_leg", "stance_stiffness", "stance_damping",
                   "stance_actuated", "mirror_phase", "clock_rate_action", "gait")
-"""The ``EnvConfig`` fields that decide what an action does: an expert must have the student env's."""
+"""The ``EnvConfig`` fields that decide what an action does: an expert must have the student env's (its gait but
+for the reward weights, ``shaping.GAIT_REWARD_FIELDS``)."""
 
 
 @dataclass(frozen=True)
@@ -104,10 +105,14 @@ def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: 
     """Refuse an expert whose actions would mean something else in the student's env, naming the setting
     (``who`` names the expert in the message; ``ignore``: fields the caller adapts itself)."""
     from .presets import env_config_from_dict
+    from .shaping import gait_controls
 
     trained = env_config_from_dict(expert.info["env"])  # its own env (load_policy gave it the student's)
     for name in (f for f in CONTROL_FIELDS if f not in ignore):
-        if getattr(trained, name) != getattr(env_config, name):
+        theirs, ours = getattr(trained, name), getattr(env_config, name)
+        if name == "gait":  # its reward weights change what the expert learnt, not what its actions do
+            theirs, ours = gait_controls(theirs), gait_controls(ours)
+        if theirs != ours:
             raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) was trained with another {name} than "
                              f"this env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")
     theirs, ours = trained.activity.gait_changes_of(label), env_config.activity.gait_changes_of(label)

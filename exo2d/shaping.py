@@ -14,6 +14,7 @@ a stride behind.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Annotated, Sequence, Tuple
@@ -278,6 +279,17 @@ def r_imitation(angles: Sequence[float], reference: Sequence[float], config: Gai
 def r_slip(slip_speeds: Sequence[float], contacts: Sequence[float], config: GaitConfig) -> float:
     """R_slip = -w * sum over feet on the ground of their slip speed (m/s): a planted foot should not slide."""
     return -config.slip_weight * float(sum(abs(v) for v, c in zip(slip_speeds, contacts) if c > 0))
+
+
+GAIT_REWARD_FIELDS = ("imitation_weight", "imitation_sharpness", "slip_weight", "foothold_weight")
+"""The ``GaitConfig`` fields that only weigh reward terms: what an action does, and what the policy sees, does
+not depend on them."""
+
+
+def gait_controls(gait: GaitConfig) -> GaitConfig:
+    """``gait`` with its reward-only fields (``GAIT_REWARD_FIELDS``) at their defaults: two gaits whose actions
+    mean the same compare equal."""
+    return dataclasses.replace(gait, **{name: getattr(GaitConfig(), name) for name in GAIT_REWARD_FIELDS})
 
 
 def r_foothold(overhangs_m: Sequence[float], contacts: Sequence[float], config: GaitConfig) -> float:

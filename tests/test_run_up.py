@@ -181,3 +181,8 @@ def test_a_lead_is_refused_where_its_actions_or_readings_cannot_be_carried_over(
         adapted_lead("har-walk", dataclasses.replace(own, activity=ActivityConfig()))
     with pytest.raises(Exo2DError, match="another servo_gain than this env"):
         adapted_lead("har-walk", dataclasses.replace(own, servo_gain=5.0))
+    # the gait's reward weights change what a policy learnt, not what its actions do: they may differ
+    for change in ({"foothold_weight": 50.0}, {"slip_weight": 5.0}):
+        adapted_lead("har-walk", dataclasses.replace(own, gait=dataclasses.replace(own.gait, **change)))
+    with pytest.raises(Exo2DError, match="another gait than this env"):  # its reference gait may not
+        adapted_lead("har-walk", dataclasses.replace(own, gait=dataclasses.replace(own.gait, clock_hz=1.2)))
