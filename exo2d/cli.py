@@ -348,7 +348,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         episodes = fast_path.EPISODES
     config = CompareConfig(episodes=episodes, seconds=args.seconds, seed=args.seed, stair_rise_m=args.stair_rise,
                            stair_run_m=args.stair_run, slope_deg=args.slope, hop_s=args.hop or None,
-                           votes=args.votes)
+                           votes=args.votes, terrain_lead_m=args.terrain_lead)
     controllers = load_controllers(args.rl, args.har_rl)
     model = HARModel.load(args.har or bundled_har_model())
     progress = None if args.json else (lambda line: print(line, file=sys.stderr))
@@ -530,6 +530,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="stream the HAR label: classify the latest window every HOP seconds (default 0: once "
                               "per window step, as the paper)")
     compare.add_argument("--votes", type=_positive_int, default=3, help="with --hop: majority of the last N labels")
+    compare.add_argument("--terrain-lead", type=float, default=0.3, metavar="M",
+                         help="how far ahead of the front foot a change of activity lays its stairs or slope, in the "
+                              "adaptation test and the course (default: 0.3)")
     compare.add_argument("--out", metavar="FILE.md", help="also write the Markdown tables here")
     compare.add_argument("--json", action="store_true", help="print the rows as JSON instead of tables")
     compare.set_defaults(func=_cmd_compare)

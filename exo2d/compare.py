@@ -81,6 +81,10 @@ class CompareConfig:
     """Incline of the slopes, walked up and down (degrees)."""
     adaptation_schedule: Tuple[Tuple[str, float], ...] = (("walking", 8.0), ("stairs_up", 12.0))
     """(HAR label, seconds) of the adaptation test."""
+    terrain_lead_m: Annotated[float, Number(ge=0, le=10, unit="m")] = ActivityConfig.terrain_lead_m
+    """How far ahead of the front ankle a change of activity lays its stairs or slope, in the adaptation test and
+    the course (m). At the default, a walker at 2 m/s is on the first stair about 0.15 s after the change, before
+    a streamed label (about 0.4 s) can tell it; further ahead, the label comes before the stairs do."""
     course: Tuple[Tuple[str, float], ...] = TRANSITION_SCHEDULE
     """(HAR label, seconds) of the transition course, one episode: walk, stairs up, a landing, stairs down, walk.
     The ground follows the true activity; each controller is told what it is told on the rows."""
@@ -106,7 +110,7 @@ class CompareConfig:
                              "stair_rise_m": "the stair rise "
                                              "(--stair-rise)", "stair_run_m": "the stair tread (--stair-run)",
                              "slope_deg": "the slope (--slope)", "hop_s": "the hop (--hop)",
-                             "votes": "the votes (--votes)"})
+                             "votes": "the votes (--votes)", "terrain_lead_m": "the terrain lead (--terrain-lead)"})
 
     @property
     def stream(self) -> Optional["StreamConfig"]:
@@ -166,7 +170,8 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     env = env_config_from_dict({**values, "terrain": terrain, "measure_effort": True, "max_episode_seconds": seconds,
                                 "activity": ActivityConfig(activity=ENV_ACTIVITY.get(activity, activity),
                                                            in_observation=told, gaits=modes,
-                                                           mode_blend_s=blend)})
+                                                           mode_blend_s=blend,
+                                                           terrain_lead_m=config.terrain_lead_m)})
     return env.for_evaluation()
 
 
@@ -431,7 +436,8 @@ def markdown_tables(result: Dict[str, Any]) -> str:
                      f"{_percent(row.get('step_length_symmetry_pct'))} | {'yes' if row.get('step_through') else 'no'} "
                      "|")
     change = " then ".join(f"{label} {seconds:g} s" for label, seconds in result["config"]["adaptation_schedule"])
-    lines += ["", f"Adaptation ({change}):", "",
+    lead = result["config"].get("terrain_lead_m", ActivityConfig.terrain_lead_m)
+    lines += ["", f"Adaptation ({change}; the stairs laid {lead:g} m ahead of the front foot at the change):", "",
               "| controller | adaptation time (s) | settled | fell | HAR label "
               "after the change (s) |", "|---|---|---|---|---|"]
     for a in result["adaptation"]:

@@ -597,6 +597,26 @@ def test_a_bad_course_is_refused_by_name(course, message):
         CompareConfig(adaptation_schedule=(("walking", 8.0),))
 
 
+def test_the_compares_terrain_lead_lays_the_new_ground_that_far_ahead_of_the_front_foot():
+    from exo2d.compare import CompareConfig, _evaluation_config, policy_controller
+
+    controller = policy_controller("har-rl", load_policy("har-walk"))
+    for lead in (0.3, 1.5):
+        env = Exo2DEnv(config=_evaluation_config(controller.env_values, "walk", True, 5.0,
+                                                 CompareConfig(terrain_lead_m=lead)))
+        env.reset(seed=0)
+        for _ in range(10):
+            env.step(np.zeros(env.action_space.shape))
+        front = max(leg[2][0] for leg in env._state.joints)
+        env.set_activity("stairs_up")
+        section = env.course.sections[-1]
+        assert section.kind == "stairs_up" and section.x0 == pytest.approx(front + lead)
+    assert CompareConfig().terrain_lead_m == ActivityConfig().terrain_lead_m  # the env's own by default
+    result = run("compare", "--terrain-lead", "-1")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "the terrain lead (--terrain-lead) must be" in result.stderr and "got -1.0" in result.stderr
+
+
 def test_compare_takes_the_terrain_in_the_users_words_and_refuses_a_bad_one_before_any_work():
     result = run("compare", "--stair-rise", "0.5")
     assert result.returncode == 2 and "Traceback" not in result.stderr
