@@ -23,6 +23,8 @@ stage; this script is that description as code, so that one command rebuilds the
   blind), the support base only where a sole has ground under it, each episode's tread drawn from 26-40 cm, and a
   cost for sole over a stair's edge (``GaitConfig.foothold_weight``; the training reference's "Going down: where
   the feet land");
+- ``at-pace`` (not in the default): ``up-10``, 900k steps from ``up-9`` walked in for 2-6 s, so that the climber
+  meets the stairs at the walk's own pace (about 2 m/s), as after a change of activity;
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
 
@@ -94,6 +96,9 @@ COMPARE_START = ("activity.run_up_s=[0.5,1.0]", "activity.terrain_lead_m=0.7", "
 NEAR_START = ("activity.run_up_s=[0.5,1.0]", "activity.terrain_lead_m=0.4", "activity.run_up_share=0.5")
 """The compare's start as it is: when its streamed label comes (0.63 s), the first stair is 0.32-0.47 m ahead of
 the front ankle (``benchmarks/stairs.py --handover``), not the 0.7 m of COMPARE_START."""
+AT_PACE_START = ("activity.run_up_s=[2.0,6.0]", "activity.terrain_lead_m=0.4", "activity.run_up_share=0.5")
+"""Walked in for 2-6 s, at the walk's own pace (about 2 m/s), not the 1 m/s that 0.5-1 s of run-up reaches: how a
+walker meets the stairs after a change of activity (the compare's adaptation test and course)."""
 CHOOSING_CHECKPOINTS = 18
 """Checkpoints of the NEAR_START stages, one every 50k steps, to choose among on other seeds (``stairs.py
 --checkpoints --seed 2000``)."""
@@ -144,6 +149,9 @@ CHAINS: Dict[str, List[Stage]] = {
             ("down-9-treads", ("terrain.step_run_range_m=[0.26,0.4]",)),  # each episode's tread drawn
             ("down-9-foothold", ("gait.foothold_weight=50",)),  # a cost for sole over a stair's edge
         )
+    ],
+    "at-pace": [  # not in the default: the climber met at the walk's pace, as after a change of activity
+        Stage("up-10", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + AT_PACE_START, CHOOSING_CHECKPOINTS),
     ],
     "landing": [
         Stage(f"landing-{i}", init, 900_000,
@@ -198,7 +206,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="runs/experts", help="stages go to OUT/seedS/STAGE")
     parser.add_argument("--chains", default="slope,up,down,landing",
-                        help=f"of {', '.join(CHAINS)}, in order (descent: the variants, not in the default)")
+                        help=f"of {', '.join(CHAINS)}, in order (descent and at-pace: not in the default)")
     parser.add_argument("--through", help="stop after this stage")
     parser.add_argument("--list", action="store_true", help="print the stages' commands and train nothing")
     args = parser.parse_args(argv)
