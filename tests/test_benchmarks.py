@@ -239,3 +239,21 @@ def test_landings_say_where_on_the_tread_the_feet_land_and_when_the_zmp_is_over_
     assert "of 3 steps with a foot down, the support base past the edge in 67%, the ZMP past it and counted " \
            "stable in 33%" in line
     assert "toe" not in stairs._describe_landings(found, 0.3, edges=False)
+
+
+def test_adaptation_prints_each_lead_and_label_source(capsys):
+    adaptation = _script("adaptation")
+    assert adaptation.main(["har-walk", "--episodes", "1", "--walk-s", "2", "--after-s", "1",
+                            "--leads", "0.3,1.5"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("har-walk: walking 2 s, then stairs up 1 s; 1 episodes from seed 1000")
+    cells = lines[1:]
+    assert [line.split(",")[0] for line in cells] == [
+        "stairs 0.3 m ahead", "stairs 0.3 m ahead", "stairs 1.5 m ahead", "stairs 1.5 m ahead"]
+    assert "told the true activity: falls " in cells[0] and "told stairs up 0.00 s" in cells[0]
+    assert "told the HAR label: falls " in cells[1] and "/1;" in cells[1]
+    with pytest.raises(SystemExit):
+        adaptation.main(["har-walk", "--labels", "psychic"])
+    # a schedule shorter than the HAR model's window: one line, no traceback
+    assert adaptation.main(["har-walk", "--episodes", "1", "--walk-s", "1", "--after-s", "1"]) == 2
+    assert "the HAR model's window needs 128" in capsys.readouterr().err
