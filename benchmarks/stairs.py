@@ -1,7 +1,7 @@
 """How far trained policies get on stairs and slopes, told the true activity from the start.
 
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
-                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3]
+                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3] [--terrain-lead 0.3]
                                 [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
                                 [--handover LEAD --har HAR_MODEL [--hop 0.2]] [--seed 1000]
                                 [--checkpoints] [--landings]
@@ -16,7 +16,7 @@ treads) and how many a second.
 
 With ``--run-up LEAD`` each episode starts at walking speed instead: the policy LEAD walks it
 in on flat ground for ``--run-up-s`` seconds, told "walk", then the row's ground begins
-``ActivityConfig.terrain_lead_m`` ahead and MODEL, told the row's activity, takes over for the
+``--terrain-lead`` m ahead (default 0.3, ``ActivityConfig.terrain_lead_m``) and MODEL, told the row's activity, takes over for the
 10 s (``exo2d.run_up.RunUp``: as a transition of the course meets it, the label on time). Speed
 and distance are then from the handover. Each ``--leg ACTIVITY POLICY SECONDS`` adds a leg to the
 run-up after the walk: POLICY, told ACTIVITY, walks on that activity's ground for SECONDS before the
@@ -68,6 +68,9 @@ def main() -> None:
                                                                         f"{', '.join(COMPARE_ACTIVITIES)}")
     parser.add_argument("--run-up", metavar="LEAD", help="a walking policy that walks each episode in (see above)")
     parser.add_argument("--run-up-s", type=float, default=3.0, help="seconds of the run-up (default 3)")
+    parser.add_argument("--terrain-lead", type=float, default=CompareConfig.terrain_lead_m, metavar="M",
+                        help=f"with --run-up: how far ahead of the front foot the row's ground begins at the handover "
+                             f"(default {CompareConfig.terrain_lead_m:g}; the NEAR_START experts trained with 0.4)")
     parser.add_argument("--leg", nargs=3, action="append", default=[], metavar=("ACTIVITY", "POLICY", "SECONDS"),
                         help="a leg of the run-up after the walk (repeatable; see above)")
     parser.add_argument("--label-delay", type=float, default=0.0, metavar="S",
@@ -87,7 +90,8 @@ def main() -> None:
         parser.error("--leg and --label-delay go with --run-up")
     if args.handover and (args.run_up or not args.har):
         parser.error("--handover needs --har and goes without --run-up")
-    config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run, seed=args.seed)
+    config = CompareConfig(stair_rise_m=args.rise, stair_run_m=args.run, seed=args.seed,
+                           terrain_lead_m=args.terrain_lead)
     models = [candidate for model in args.models for candidate in (_with_checkpoints(model) if args.checkpoints
                                                                    else [model])]
     falls = {}
