@@ -1,7 +1,7 @@
 """How far trained policies get on stairs and slopes, told the true activity from the start.
 
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
-                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3] [--terrain-lead 0.3]
+                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3|LOW:HIGH] [--terrain-lead 0.3]
                                 [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
                                 [--handover LEAD --har HAR_MODEL [--hop 0.2]] [--seed 1000]
                                 [--checkpoints] [--landings]
@@ -15,7 +15,8 @@ and the steps: their mean length (front ankle ahead of the back one at each land
 treads) and how many a second.
 
 With ``--run-up LEAD`` each episode starts at walking speed instead: the policy LEAD walks it
-in on flat ground for ``--run-up-s`` seconds, told "walk", then the row's ground begins
+in on flat ground for ``--run-up-s`` seconds (``LOW:HIGH``: drawn each episode, so that the handover comes at
+every moment of the step), told "walk", then the row's ground begins
 ``--terrain-lead`` m ahead (default 0.3, ``ActivityConfig.terrain_lead_m``) and MODEL, told the row's activity, takes over for the
 10 s (``exo2d.run_up.RunUp``: as a transition of the course meets it, the label on time). Speed
 and distance are then from the handover. Each ``--leg ACTIVITY POLICY SECONDS`` adds a leg to the
@@ -67,7 +68,8 @@ def main() -> None:
     parser.add_argument("--rows", default="stairs_up,stairs_down", help="comma-separated, of "
                                                                         f"{', '.join(COMPARE_ACTIVITIES)}")
     parser.add_argument("--run-up", metavar="LEAD", help="a walking policy that walks each episode in (see above)")
-    parser.add_argument("--run-up-s", type=float, default=3.0, help="seconds of the run-up (default 3)")
+    parser.add_argument("--run-up-s", type=_seconds_range, default=(3.0, 3.0), metavar="S[:S2]",
+                        help="seconds of the run-up, or LOW:HIGH to draw each episode's (default 3)")
     parser.add_argument("--terrain-lead", type=float, default=CompareConfig.terrain_lead_m, metavar="M",
                         help=f"with --run-up: how far ahead of the front foot the row's ground begins at the handover "
                              f"(default {CompareConfig.terrain_lead_m:g}; the NEAR_START experts trained with 0.4)")
@@ -224,18 +226,30 @@ def _at_handover(infos, stairs_at):
     return float(handover["time"]), (float(ahead) if ahead > 0 else None)
 
 
+def _seconds_range(text: str):
+    """``S`` or ``LOW:HIGH`` (s) as (low, high)."""
+    try:
+        low, high = (float(part) for part in (text.split(":") if ":" in text else (text, text)))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds S or LOW:HIGH, got {text!r}") from None
+    if not 0 < low <= high:
+        raise argparse.ArgumentTypeError(f"expected 0 < LOW <= HIGH, got {text!r}")
+    return low, high
+
+
 def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0):
-    """Episodes of ``row`` walked in by ``lead`` for ``seconds``, then by each of ``legs`` ((activity, policy,
+    """Episodes of ``row`` walked in by ``lead`` for ``seconds`` ((low, high), drawn with the episode's seed), then by
+    each of ``legs`` ((activity, policy,
     seconds)), the row told ``label_delay_s`` after the handover: a function of the seed giving an episode's infos
     from the handover on, with distance and time counted from it."""
     from exo2d.env import Exo2DEnv
     from exo2d.rollout import run_episode
     from exo2d.run_up import RunUp, load_lead, load_legs
 
-    run_up_s = seconds + sum(leg_s for _, _, leg_s in legs)
+    run_up_s = seconds[1] + sum(leg_s for _, _, leg_s in legs)
     env_config = _evaluation_config(controller.env_values, row, controller.told, 10.0 + run_up_s, config)
     walkers = load_legs(env_config, [(name, folder, (leg_s, leg_s)) for name, folder, leg_s in legs])
-    env = RunUp(Exo2DEnv(config=env_config), load_lead(env_config, lead), (seconds, seconds),
+    env = RunUp(Exo2DEnv(config=env_config), load_lead(env_config, lead), seconds,
                 (label_delay_s, label_delay_s), legs=walkers)
 
     def episode(seed):

@@ -24,7 +24,8 @@ stage; this script is that description as code, so that one command rebuilds the
   cost for sole over a stair's edge (``GaitConfig.foothold_weight``; the training reference's "Going down: where
   the feet land");
 - ``at-pace`` (not in the default): ``up-10``, 900k steps from ``up-9`` walked in for 2-6 s, so that the climber
-  meets the stairs at the walk's own pace (about 2 m/s), as after a change of activity;
+  meets the stairs at the walk's own pace (about 2 m/s), as after a change of activity; ``up-11``, 900k from
+  ``up-9`` walked in for 0.5-1.1 s in four episodes of five, handed over at every moment of the step;
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
 
@@ -99,6 +100,9 @@ the front ankle (``benchmarks/stairs.py --handover``), not the 0.7 m of COMPARE_
 AT_PACE_START = ("activity.run_up_s=[2.0,6.0]", "activity.terrain_lead_m=0.4", "activity.run_up_share=0.5")
 """Walked in for 2-6 s, at the walk's own pace (about 2 m/s), not the 1 m/s that 0.5-1 s of run-up reaches: how a
 walker meets the stairs after a change of activity (the compare's adaptation test and course)."""
+EVERY_PHASE_START = ("activity.run_up_s=[0.5,1.1]", "activity.terrain_lead_m=0.4", "activity.run_up_share=0.8")
+"""Walked in for 0.5-1.1 s, more than a step of the walk's clock (0.56 s), in four episodes of five: a handover at
+every moment of the step, where ``up-9`` holds only at some (``stairs.py --run-up-s 0.5:1.1``)."""
 CHOOSING_CHECKPOINTS = 18
 """Checkpoints of the NEAR_START stages, one every 50k steps, to choose among on other seeds (``stairs.py
 --checkpoints --seed 2000``)."""
@@ -152,6 +156,7 @@ CHAINS: Dict[str, List[Stage]] = {
     ],
     "at-pace": [  # not in the default: the climber met at the walk's pace, as after a change of activity
         Stage("up-10", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + AT_PACE_START, CHOOSING_CHECKPOINTS),
+        Stage("up-11", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + EVERY_PHASE_START, CHOOSING_CHECKPOINTS),
     ],
     "landing": [
         Stage(f"landing-{i}", init, 900_000,

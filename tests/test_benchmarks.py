@@ -51,7 +51,7 @@ def test_the_chains_start_from_walk_or_an_earlier_stage():
             assert stage.init in seen, f"{stage.name} starts from {stage.init}, not trained before it"
             seen.add(stage.name)
     assert experts.CLIMBER in seen
-    assert [s.init for s in experts.CHAINS["at-pace"]] == ["up-9"]
+    assert [s.init for s in experts.CHAINS["at-pace"]] == ["up-9", "up-9"]
     at_pace = with_settings(get_preset("har-walk"), experts.stage_settings(experts.CHAINS["at-pace"][0],
                                                                            Path("r"))).env_config()
     assert at_pace.activity.run_up_s == (2.0, 6.0) and at_pace.activity.terrain_lead_m == 0.4
@@ -257,3 +257,11 @@ def test_adaptation_prints_each_lead_and_label_source(capsys):
     # a schedule shorter than the HAR model's window: one line, no traceback
     assert adaptation.main(["har-walk", "--episodes", "1", "--walk-s", "1", "--after-s", "1"]) == 2
     assert "the HAR model's window needs 128" in capsys.readouterr().err
+
+
+def test_stairs_draws_each_episodes_run_up_from_a_range():
+    stairs = _script("stairs")
+    assert stairs._seconds_range("0.5:1.1") == (0.5, 1.1) and stairs._seconds_range("3") == (3.0, 3.0)
+    for bad in ("1.1:0.5", "0", "soon"):
+        with pytest.raises(Exception, match="expected"):
+            stairs._seconds_range(bad)
