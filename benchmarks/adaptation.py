@@ -91,7 +91,8 @@ def main(argv=None) -> int:
             except Exo2DError as exc:  # e.g. a schedule shorter than the HAR model's window
                 print(f"adaptation.py: {exc}", file=sys.stderr)
                 return 2
-            print(f"stairs {config.terrain_lead_m:g} m ahead, told the {'true activity' if source == 'truth' else 'HAR label'}: "
+            told = "true activity" if source == "truth" else "HAR label"
+            print(f"stairs {config.terrain_lead_m:g} m ahead, told the {told}: "
                   f"falls {result['falls']}/{config.episodes}; {result['speed']:.2f} m/s before the change; "
                   f"told stairs up {spread(result['told'])} after it; falls {spread(result['fell_at'])} after it; "
                   f"the label changed again in {result['flickers']}", flush=True)

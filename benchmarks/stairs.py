@@ -1,7 +1,8 @@
 """How far trained policies get on stairs and slopes, told the true activity from the start.
 
     python benchmarks/stairs.py MODEL [MODEL ...] [--rise 0.15] [--run 0.30] [--episodes 5]
-                                [--rows stairs_up,stairs_down] [--run-up LEAD [--run-up-s 3|LOW:HIGH] [--terrain-lead 0.3]
+                                [--rows stairs_up,stairs_down]
+                                [--run-up LEAD [--run-up-s 3|LOW:HIGH] [--terrain-lead 0.3]
                                 [--leg ACTIVITY POLICY SECONDS ...] [--label-delay S]]
                                 [--handover LEAD --har HAR_MODEL [--hop 0.2]] [--seed 1000]
                                 [--checkpoints] [--landings]
@@ -14,11 +15,11 @@ docs/reference/training.md were measured with it. Prints falls, speed, distance 
 and the steps: their mean length (front ankle ahead of the back one at each landing, in m and in
 treads) and how many a second.
 
-With ``--run-up LEAD`` each episode starts at walking speed instead: the policy LEAD walks it
-in on flat ground for ``--run-up-s`` seconds (``LOW:HIGH``: drawn each episode, so that the handover comes at
-every moment of the step), told "walk", then the row's ground begins
-``--terrain-lead`` m ahead (default 0.3, ``ActivityConfig.terrain_lead_m``) and MODEL, told the row's activity, takes over for the
-10 s (``exo2d.run_up.RunUp``: as a transition of the course meets it, the label on time). Speed
+With ``--run-up LEAD`` each episode starts at walking speed instead: the policy LEAD walks it in on flat
+ground for ``--run-up-s`` seconds (``LOW:HIGH``: drawn each episode, so that the handover comes at every
+moment of the step), told "walk"; then the row's ground begins ``--terrain-lead`` m ahead (default 0.3,
+``ActivityConfig.terrain_lead_m``) and MODEL, told the row's activity, takes over for the 10 s
+(``exo2d.run_up.RunUp``: as a transition of the course meets it, the label on time). Speed
 and distance are then from the handover. Each ``--leg ACTIVITY POLICY SECONDS`` adds a leg to the
 run-up after the walk: POLICY, told ACTIVITY, walks on that activity's ground for SECONDS before the
 handover (``--rows walk --leg stairs_up CLIMBER 4``: MODEL starts on the landing after a climb).

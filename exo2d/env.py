@@ -182,8 +182,8 @@ class EnvConfig:
 
     def for_evaluation(self) -> "EnvConfig":
         """This env without its training-only devices, for measuring a policy: full-height stairs (no height
-        curriculum), the stated slope and tread (no range), no speed line and no flight limit, so only a fall ends an episode
-        early; and episodes start at rest (no run-up)."""
+        curriculum), the stated slope and tread (no range), no speed line and no flight limit, so only a fall ends
+        an episode early; and episodes start at rest (no run-up)."""
         return dataclasses.replace(self, terrain=dataclasses.replace(self.terrain, step_rise_range_m=None,
                                                                      step_rise_increment_m=None,
                                                                      slope_range_deg=None, step_run_range_m=None),

@@ -127,9 +127,9 @@ def sole_over_drop_m(heel: Tuple[float, float], toe: Tuple[float, float], ground
                      samples: int = SOLE_SAMPLES) -> float:
     """How much of the sole from ``heel`` to ``toe`` (world (x, y), m of its length) lies over a drop: over ground
     more than ``drop_m`` lower than the highest ground the sole stands on (its points at most ``tolerance_m``
-    above it, as ``grounded_span``), as the share of its ``samples`` points there. A toe out past a stair's edge going down, or a heel hanging off one; 0 on
-    level ground or a slope, and for a heel lifted at push-off (the ground under it is where it was). 0 too for a
-    sole that stands on no sampled point."""
+    above it, as ``grounded_span``), as the share of its ``samples`` points there: a toe out past a stair's edge
+    going down, or a heel hanging off one. 0 on level ground or a slope, and for a heel lifted at push-off (the
+    ground under it is where it was); 0 too for a sole that stands on no sampled point."""
     xs = np.linspace(heel[0], toe[0], samples)
     ground = np.array([ground_height(float(x)) for x in xs])
     held = np.linspace(heel[1], toe[1], samples) - ground <= tolerance_m

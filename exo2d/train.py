@@ -404,6 +404,8 @@ def check_out_folder(folder: Union[str, os.PathLike], resume: bool = False) -> N
     """Refuse, before any work, a folder that already holds a run (without ``resume``) or holds none (with it)."""
     folder = Path(folder)
     if resume and resume_point(folder) is None:
+        if (folder / MODEL_FILE).is_file():
+            raise Exo2DError(f"{folder}: no {NORMALIZE_FILE} to resume from (a folder from an older exo2d?)")
         raise Exo2DError(f"{folder}: nothing to resume (no {MODEL_FILE}, and no whole checkpoint in "
                          f"{folder / 'checkpoints'})")
     if not resume and (folder / MODEL_FILE).exists():
