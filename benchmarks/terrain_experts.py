@@ -25,7 +25,8 @@ stage; this script is that description as code, so that one command rebuilds the
   the feet land");
 - ``at-pace`` (not in the default): ``up-10``, 900k steps from ``up-9`` walked in for 2-6 s, so that the climber
   meets the stairs at the walk's own pace (about 2 m/s), as after a change of activity; ``up-11``, 900k from
-  ``up-9`` walked in for 0.5-1.1 s in four episodes of five, handed over at every moment of the step;
+  ``up-9`` walked in for 0.5-1.1 s in four episodes of five, handed over at every moment of the step, and
+  ``up-12``, 1.8M more of the same;
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
 
@@ -157,6 +158,8 @@ CHAINS: Dict[str, List[Stage]] = {
     "at-pace": [  # not in the default: the climber met at the walk's pace, as after a change of activity
         Stage("up-10", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + AT_PACE_START, CHOOSING_CHECKPOINTS),
         Stage("up-11", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + EVERY_PHASE_START, CHOOSING_CHECKPOINTS),
+        Stage("up-12", "up-11", 1_800_000, UP + adaptive(0.10, 0.18) + WALKED_IN + EVERY_PHASE_START,
+              CHOOSING_CHECKPOINTS),
     ],
     "landing": [
         Stage(f"landing-{i}", init, 900_000,

@@ -51,7 +51,7 @@ def test_the_chains_start_from_walk_or_an_earlier_stage():
             assert stage.init in seen, f"{stage.name} starts from {stage.init}, not trained before it"
             seen.add(stage.name)
     assert experts.CLIMBER in seen
-    assert [s.init for s in experts.CHAINS["at-pace"]] == ["up-9", "up-9"]
+    assert [s.init for s in experts.CHAINS["at-pace"]] == ["up-9", "up-9", "up-11"]
     at_pace = with_settings(get_preset("har-walk"), experts.stage_settings(experts.CHAINS["at-pace"][0],
                                                                            Path("r"))).env_config()
     assert at_pace.activity.run_up_s == (2.0, 6.0) and at_pace.activity.terrain_lead_m == 0.4
