@@ -240,9 +240,8 @@ def _seconds_range(text: str):
 
 def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0):
     """Episodes of ``row`` walked in by ``lead`` for ``seconds`` ((low, high), drawn with the episode's seed), then by
-    each of ``legs`` ((activity, policy,
-    seconds)), the row told ``label_delay_s`` after the handover: a function of the seed giving an episode's infos
-    from the handover on, with distance and time counted from it."""
+    each of ``legs`` ((activity, policy, seconds)), the row told ``label_delay_s`` after the handover: a function of
+    the seed giving an episode's infos from the handover on, with distance and time counted from it."""
     from exo2d.env import Exo2DEnv
     from exo2d.rollout import run_episode
     from exo2d.run_up import RunUp, load_lead, load_legs

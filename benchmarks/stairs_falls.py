@@ -3,8 +3,8 @@
     python benchmarks/stairs_falls.py MODEL [--row stairs_up|stairs_down] [--rise 0.08] [--run 0.30]
         [--episodes 5] [--last 0.6]
 
-Each MODEL walks ``--episodes`` episodes of up to 10 s (env seeds 1000 on) of the stairs-up (or ``--row``) row in
-the env ``exo2d compare`` uses, told the true activity (as ``benchmarks/stairs.py``). Per episode
+Each MODEL walks ``--episodes`` episodes of up to 10 s (env seeds 1000 on) of the stairs-up (or ``--row``)
+row in the env ``exo2d compare`` uses, told the true activity (as ``benchmarks/stairs.py``). Per episode
 it prints, over the single-support steps, how often the stance ankle was at its dorsiflexion limit
 and each motor at its torque limit (the torque read from the motor's impulse in the control
 step's last physics substep), and over the whole episode how often each joint's action is at the
@@ -51,7 +51,8 @@ def main() -> None:
     dorsiflexion_limit = body.ankle_range_deg[1]
     limits = body.max_torques
     substep = 1.0 / env.config.physics_hz
-    print(f"{args.model}: {args.rise:g} m {args.row.replace('_', ' ')}; ankle dorsiflexion limit {dorsiflexion_limit:g} deg, "
+    print(f"{args.model}: {args.rise:g} m {args.row.replace('_', ' ')}; ankle dorsiflexion limit "
+          f"{dorsiflexion_limit:g} deg, "
           f"motors {limits[:3].tolist()} N m (hip, knee, ankle), sole {-body.heel_length:+.2f} to "
           f"{body.toe_length:+.2f} m of the ankle")
     emitted = []

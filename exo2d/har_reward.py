@@ -102,14 +102,22 @@ SOLE_SAMPLES = 12
 """Points along each sole at which ``grounded_span`` looks for ground (about 2 cm apart on the 22 cm foot)."""
 
 
+def _sole_over_ground(heel: Tuple[float, float], toe: Tuple[float, float], ground_height,
+                      samples: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """At ``samples`` points from ``heel`` to ``toe``: their x, the ground's height under them, and their height
+    above it."""
+    xs = np.linspace(heel[0], toe[0], samples)
+    ground = np.array([ground_height(float(x)) for x in xs])
+    return xs, ground, np.linspace(heel[1], toe[1], samples) - ground
+
+
 def grounded_span(heel: Tuple[float, float], toe: Tuple[float, float], ground_height,
                   tolerance_m: float = GROUND_TOLERANCE_M, samples: int = SOLE_SAMPLES) -> Tuple[float, float]:
     """(rear, front) x of the part of the sole from ``heel`` to ``toe`` (world (x, y)) that has ground under it:
     the points of the sole at most ``tolerance_m`` above ``ground_height(x)``, of ``samples`` along it. A foot
     whose toe juts out past a stair's edge is held from its heel to the edge only. With no such point (a sole
     touching only at a corner between two samples), the one point of the sole nearest the ground."""
-    xs = np.linspace(heel[0], toe[0], samples)
-    gaps = np.linspace(heel[1], toe[1], samples) - np.array([ground_height(float(x)) for x in xs])
+    xs, _, gaps = _sole_over_ground(heel, toe, ground_height, samples)
     held = xs[gaps <= tolerance_m]
     if held.size == 0:
         nearest = float(xs[int(np.argmin(gaps))])
@@ -130,9 +138,8 @@ def sole_over_drop_m(heel: Tuple[float, float], toe: Tuple[float, float], ground
     above it, as ``grounded_span``), as the share of its ``samples`` points there: a toe out past a stair's edge
     going down, or a heel hanging off one. 0 on level ground or a slope, and for a heel lifted at push-off (the
     ground under it is where it was); 0 too for a sole that stands on no sampled point."""
-    xs = np.linspace(heel[0], toe[0], samples)
-    ground = np.array([ground_height(float(x)) for x in xs])
-    held = np.linspace(heel[1], toe[1], samples) - ground <= tolerance_m
+    _, ground, gaps = _sole_over_ground(heel, toe, ground_height, samples)
+    held = gaps <= tolerance_m
     if not held.any():
         return 0.0
     over = ground < ground[held].max() - drop_m
