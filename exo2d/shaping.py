@@ -60,6 +60,11 @@ class GaitConfig:
     """Knee flexion the reference adds over late stance, most as the other foot lands (degrees), with half of it
     at the hip, so the foot stays under the hip as it lowers: the trailing leg bends and lowers the body onto the
     tread below while the other leg reaches down to it (a stair descent)."""
+    descent_ankle_deg: NonNegative = 0.0
+    """Dorsiflexion the reference adds with ``descent_knee_deg``, in the same late-stance bump (degrees): the shank
+    leans over the flat foot. With the foot flat and the pelvis upright the hip is over the ankle only when the ankle
+    dorsiflexes as much as the hip flexes, half the knee's bend; without it, a bent trailing knee puts the hip behind
+    the heel (at 80 degrees of knee, 15 cm behind the ankle) and the body tips over backwards."""
     stance_ankle_deg: NonNegative = 0.0
     """Dorsiflexion the reference adds over early and mid stance (degrees): the shank leans further over the foot,
     which carries the hips over a foot planted on a higher stair while the knee is still bent."""
@@ -195,6 +200,8 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
                          + gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
+    if gait.descent_ankle_deg:
+        ankle += math.radians(gait.descent_ankle_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
     if gait.stance_ankle_deg:
         ankle += math.radians(gait.stance_ankle_deg * _bump(p, STANCE_ANKLE_CENTRE, STANCE_ANKLE_WIDTH))
     w = gait.stair_pattern

@@ -259,3 +259,8 @@ def test_the_stairs_down_mode_lowers_a_one_tread_step_by_about_a_stair():
     assert reference_leg(0.0, down_gait) == pytest.approx(reference_leg(0.0, dataclasses.replace(
         down_gait, descent_knee_deg=0.0)), abs=1e-3)  # the landing leg itself is the walk's
     ActivityConfig(activity="stairs_down", gaits=(("stairs_down", STAIRS_DOWN_TREAD_GAIT),))
+    # descent_ankle_deg dorsiflexes the trailing ankle in the same bump, and moves nothing else
+    leaning = dataclasses.replace(down_gait, descent_ankle_deg=20.0)
+    assert math.degrees(reference_leg(0.47, leaning)[2] - reference_leg(0.47, down_gait)[2]) == pytest.approx(20.0)
+    assert reference_leg(0.47, leaning)[:2] == reference_leg(0.47, down_gait)[:2]
+    assert reference_leg(0.0, leaning) == pytest.approx(reference_leg(0.0, down_gait), abs=1e-3)
