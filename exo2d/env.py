@@ -26,6 +26,8 @@ from .reward import TERM_NAMES, RewardConfig, reward_terms
 from .shaping import CLOCK_MIN_RATE, GaitConfig, r_foothold, r_imitation, r_slip, reference_pose, swing_leg
 from .terrain import STAIRS_TO_STAY, Course, Terrain
 
+NO_EMPHASIS = Emphasis()
+"""The reward's emphasis without activities: no scaling, no cap (made once: a dataclass checks its fields when made)."""
 ACTION_MODES = ("torque", "position", "residual")
 """What an action means: joint torques, joint-angle targets, or target offsets from the gait clock's reference pose."""
 LEAN_INFO = ("distance", "fell", "physics_blowup", "time", "flight", "too_slow")
@@ -661,7 +663,7 @@ class Exo2DEnv(gym.Env):
         reset), in the renderer's panel and in the evaluation's means.
         """
         c = self.config
-        emphasis = self._emphasis() or Emphasis()  # without activities: no scaling, no cap
+        emphasis = self._emphasis() or NO_EMPHASIS
         terms: Dict[str, float] = {}
         if c.reward_model != "har":
             leg = self._points[scored]

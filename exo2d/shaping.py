@@ -190,14 +190,21 @@ def _bump(p: float, centre: float, width: float) -> float:
 def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, float, float]:
     """(hip, knee, ankle) joint angles (rad) of one leg at stride phase ``p`` (0 = heel strike)."""
     p = p % 1.0
-    hip = math.radians(7.5 + gait.hip_swing_deg * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
-                       + gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH)
-                       + 0.5 * gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
+    # A mode's extra bumps are added only where it sets them (0 * bump adds nothing; the env asks this every step)
+    hip = 7.5 + gait.hip_swing_deg * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
+    if gait.swing_hip_deg:
+        hip += gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH)
+    descent = gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH) if gait.descent_knee_deg else 0.0
+    if descent:
+        hip += 0.5 * descent
+    hip = math.radians(hip)
     swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
-    knee = -math.radians(15.0 * _bump(p, 0.15, 0.07)
-                         + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0
-                         + gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH)
-                         + gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
+    knee = 15.0 * _bump(p, 0.15, 0.07) + gait.swing_knee_deg * _bump(p, swing_mid, gait.swing_knee_width) + 3.0
+    if gait.landing_knee_deg:
+        knee += gait.landing_knee_deg * _bump(p, LANDING_CENTRE + 0.02, LANDING_WIDTH)
+    if descent:
+        knee += descent
+    knee = -math.radians(knee)
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
     if gait.descent_ankle_deg:
