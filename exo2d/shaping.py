@@ -284,6 +284,38 @@ def reference_step(gait: GaitConfig, body: "BodyConfig") -> ReferenceStep:
                          passing_clearance_m=min(passing) if passing else reference_clearance(1.0, gait, body))
 
 
+@dataclass(frozen=True)
+class FlatFootStance:
+    """A leg of the reference standing with its foot flat (``flat_foot_stance``): where its hip is, and the pelvis."""
+
+    hip_ahead_m: float
+    """How far the hip joint is ahead of the ankle: the body can stand over its sole between ``-heel_length`` and
+    ``toe_length``; behind the heel it tips over backwards."""
+    hip_height_m: float
+    """The hip joint's height above the ankle (the standing leg's: thigh + shank)."""
+    pelvis_back_deg: float
+    """How far the pelvis is pitched back from upright to give the leg its hip angle (a fall is 45 either way)."""
+
+
+def flat_foot_stance(p: float, gait: GaitConfig, body: "BodyConfig") -> FlatFootStance:
+    """The leg at stride phase ``p`` in the reference pose of ``gait``, standing on ``body``'s foot laid flat.
+
+    ``reference_step`` holds the pelvis upright and lets the foot tilt; a stance foot is flat on its tread, so here
+    the foot is flat and the pelvis takes what is left. The shank leans forward by the ankle's dorsiflexion (held
+    within the body's range), the thigh leans forward by the knee's bend less that. The hip is over the ankle only
+    when the ankle dorsiflexes as much as the thigh leans, half the knee's bend: a tool to see whether a mode's
+    stance can be stood in (``STAIRS_DOWN_TREAD_GAIT``'s trailing leg cannot).
+    """
+    hip, knee, ankle = reference_leg(p, gait)
+    low, high = (math.radians(a) for a in body.ankle_range_deg)
+    shank_lean = min(max(ankle, low), high)
+    thigh_lean = -knee - shank_lean  # the knee ahead of the hip (a knee's angle is negative in flexion)
+    return FlatFootStance(
+        hip_ahead_m=body.shank_length * math.sin(shank_lean) - body.thigh_length * math.sin(thigh_lean),
+        hip_height_m=body.shank_length * math.cos(shank_lean) + body.thigh_length * math.cos(thigh_lean),
+        pelvis_back_deg=math.degrees(thigh_lean - hip))
+
+
 def r_imitation(angles: Sequence[float], reference: Sequence[float], config: GaitConfig) -> float:
     """R_imitation = w * exp(-k * sum_j (q_j - q*_j)^2): close to the reference pose pays up to w."""
     error = float(np.sum((np.asarray(angles) - np.asarray(reference)) ** 2))

@@ -259,6 +259,17 @@ def test_the_stairs_down_mode_lowers_a_one_tread_step_by_about_a_stair():
     assert reference_leg(0.0, down_gait) == pytest.approx(reference_leg(0.0, dataclasses.replace(
         down_gait, descent_knee_deg=0.0)), abs=1e-3)  # the landing leg itself is the walk's
     ActivityConfig(activity="stairs_down", gaits=(("stairs_down", STAIRS_DOWN_TREAD_GAIT),))
+    # with its foot flat, the descent mode's trailing leg (phase 0.47) has its hip far behind the heel and the pelvis
+    # past a fall's 45 degrees; dorsiflexed in the same bump and bent only as far as the ankle's 20 degrees allow,
+    # the hip stays over the foot, 5 cm lower than standing
+    from exo2d.shaping import flat_foot_stance
+    squat = flat_foot_stance(0.47, down_gait, body)
+    assert squat.hip_ahead_m < -body.heel_length - 0.3 and squat.pelvis_back_deg > 45
+    level = flat_foot_stance(0.47, dataclasses.replace(down_gait, descent_knee_deg=33.0, descent_ankle_deg=18.0), body)
+    assert abs(level.hip_ahead_m) < 0.01 and abs(level.pelvis_back_deg) < 10
+    assert body.thigh_length + body.shank_length - level.hip_height_m == pytest.approx(0.05, abs=0.005)
+    standing = flat_foot_stance(0.0, GaitConfig(hip_swing_deg=0.0, swing_knee_deg=0.0, swing_ankle_deg=0.0), body)
+    assert standing.hip_height_m == pytest.approx(0.8, abs=0.02) and abs(standing.hip_ahead_m) < 0.05
     # descent_ankle_deg dorsiflexes the trailing ankle in the same bump, and moves nothing else
     leaning = dataclasses.replace(down_gait, descent_ankle_deg=20.0)
     assert math.degrees(reference_leg(0.47, leaning)[2] - reference_leg(0.47, down_gait)[2]) == pytest.approx(20.0)
