@@ -60,6 +60,10 @@ class GaitConfig:
     """Knee flexion the reference adds over late stance, most as the other foot lands (degrees), with half of it
     at the hip, so the foot stays under the hip as it lowers: the trailing leg bends and lowers the body onto the
     tread below while the other leg reaches down to it (a stair descent)."""
+    landing_plantar_deg: NonNegative = 0.0
+    """Plantarflexion (toes down) the reference adds from late swing into the landing, gone by mid-stance (degrees):
+    the foot reaches down toe first onto a lower tread, as people land going down stairs, and the ankle lowers the
+    heel as it takes the weight."""
     descent_ankle_deg: NonNegative = 0.0
     """Dorsiflexion the reference adds with ``descent_knee_deg``, in the same late-stance bump (degrees): the shank
     leans over the flat foot. With the foot flat and the pelvis upright the hip is over the ankle only when the ankle
@@ -207,6 +211,8 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
     knee = -math.radians(knee)
     ankle = math.radians(-15.0 * _bump(p, gait.stance_fraction - 0.02, 0.05) + 5.0 * _bump(p, 0.35, 0.12)
                          + gait.swing_ankle_deg * _bump(p, swing_mid + 0.05, 0.1))
+    if gait.landing_plantar_deg:
+        ankle -= math.radians(gait.landing_plantar_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH))
     if gait.descent_ankle_deg:
         ankle += math.radians(gait.descent_ankle_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
     if gait.stance_ankle_deg:

@@ -270,6 +270,12 @@ def test_the_stairs_down_mode_lowers_a_one_tread_step_by_about_a_stair():
     assert body.thigh_length + body.shank_length - level.hip_height_m == pytest.approx(0.05, abs=0.005)
     standing = flat_foot_stance(0.0, GaitConfig(hip_swing_deg=0.0, swing_knee_deg=0.0, swing_ankle_deg=0.0), body)
     assert standing.hip_height_m == pytest.approx(0.8, abs=0.02) and abs(standing.hip_ahead_m) < 0.05
+    # landing_plantar_deg lands the foot toes down, and is gone by mid-stance
+    toes_down = dataclasses.replace(down_gait, landing_plantar_deg=25.0)
+    assert math.degrees(reference_leg(0.0, down_gait)[2] - reference_leg(0.0, toes_down)[2]) == pytest.approx(
+        25.0, abs=1.0)
+    assert reference_leg(0.35, toes_down) == pytest.approx(reference_leg(0.35, down_gait), abs=1e-3)
+    assert reference_step(toes_down, body).landing_height_m < down.landing_height_m - 0.02  # the toe reaches down
     # descent_ankle_deg dorsiflexes the trailing ankle in the same bump, and moves nothing else
     leaning = dataclasses.replace(down_gait, descent_ankle_deg=20.0)
     assert math.degrees(reference_leg(0.47, leaning)[2] - reference_leg(0.47, down_gait)[2]) == pytest.approx(20.0)
