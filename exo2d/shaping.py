@@ -68,7 +68,8 @@ class GaitConfig:
     """Dorsiflexion the reference adds with ``descent_knee_deg``, in the same late-stance bump (degrees): the shank
     leans over the flat foot. With the foot flat and the pelvis upright the hip is over the ankle only when the ankle
     dorsiflexes as much as the hip flexes, half the knee's bend; without it, a bent trailing knee puts the hip behind
-    the heel (at 80 degrees of knee, 15 cm behind the ankle) and the body tips over backwards."""
+    the heel (``STAIRS_DOWN_TREAD_GAIT``'s 80 degrees: 39 cm behind the ankle) and the body tips over backwards
+    (``flat_foot_stance``)."""
     stance_ankle_deg: NonNegative = 0.0
     """Dorsiflexion the reference adds over early and mid stance (degrees): the shank leans further over the foot,
     which carries the hips over a foot planted on a higher stair while the knee is still bent."""
@@ -198,8 +199,9 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
     hip = 7.5 + gait.hip_swing_deg * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
     if gait.swing_hip_deg:
         hip += gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH)
-    descent = gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH) if gait.descent_knee_deg else 0.0
-    if descent:
+    descent = 0.0
+    if gait.descent_knee_deg:
+        descent = gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH)
         hip += 0.5 * descent
     hip = math.radians(hip)
     swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
