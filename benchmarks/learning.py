@@ -53,6 +53,18 @@ def baseline_fps(steps: int = 20_000) -> float:
     return model.num_timesteps / (time.perf_counter() - start)
 
 
+def check_baseline() -> None:
+    """Exit with one line, before any training, if BipedalWalker-v3 cannot be made (it needs Box2D and pygame)."""
+    import gymnasium as gym
+    from gymnasium.error import DependencyNotInstalled
+
+    try:
+        gym.make("BipedalWalker-v3").close()
+    except DependencyNotInstalled as error:
+        raise SystemExit(f"learning.py: the fps baseline, BipedalWalker-v3, cannot be made ({error}); "
+                         "pip install 'exo2d[bench]'") from None
+
+
 def ppo_fps(folder: Path) -> float:
     """PPO's steps per second: the median over rollouts in ``progress.csv`` (a checkpoint's GIF makes its rollout an
     outlier)."""
@@ -81,6 +93,7 @@ def main() -> None:
     parser.add_argument("--out", default="runs/bench")
     parser.add_argument("--baseline-steps", type=int, default=20_000)
     args = parser.parse_args()
+    check_baseline()
 
     # The baseline is measured before each preset's runs and after the last: one 20k-step measurement
     # moved by 10-45 % on a shared 2-core machine, so the ratios use the median of all of them.
