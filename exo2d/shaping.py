@@ -199,9 +199,11 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
     hip = 7.5 + gait.hip_swing_deg * math.cos(2 * math.pi * (p - 0.05 * math.sin(2 * math.pi * p)))
     if gait.swing_hip_deg:
         hip += gait.swing_hip_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH)
-    descent = 0.0
-    if gait.descent_knee_deg:
-        descent = gait.descent_knee_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH)
+    # the descent's late-stance bump, shared by its knee (half of it at the hip) and its ankle
+    descending = gait.descent_knee_deg or gait.descent_ankle_deg
+    descent_bump = _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH) if descending else 0.0
+    descent = gait.descent_knee_deg * descent_bump
+    if descent:
         hip += 0.5 * descent
     hip = math.radians(hip)
     swing_mid = gait.stance_fraction + (1 - gait.stance_fraction) * gait.swing_knee_peak
@@ -216,7 +218,7 @@ def reference_leg(p: float, gait: GaitConfig = GaitConfig()) -> Tuple[float, flo
     if gait.landing_plantar_deg:
         ankle -= math.radians(gait.landing_plantar_deg * _bump(p, LANDING_CENTRE, LANDING_WIDTH))
     if gait.descent_ankle_deg:
-        ankle += math.radians(gait.descent_ankle_deg * _bump(p, DESCENT_KNEE_CENTRE, DESCENT_KNEE_WIDTH))
+        ankle += math.radians(gait.descent_ankle_deg * descent_bump)
     if gait.stance_ankle_deg:
         ankle += math.radians(gait.stance_ankle_deg * _bump(p, STANCE_ANKLE_CENTRE, STANCE_ANKLE_WIDTH))
     w = gait.stair_pattern
