@@ -30,12 +30,33 @@ NO_EMPHASIS = Emphasis()
 """The reward's emphasis without activities: no scaling, no cap (made once: a dataclass checks its fields when made)."""
 ACTION_MODES = ("torque", "position", "residual")
 """What an action means: joint torques, joint-angle targets, or target offsets from the gait clock's reference pose."""
-LEAN_INFO = ("distance", "fell", "physics_blowup", "time", "flight", "too_slow")
-"""The info keys ``Exo2DEnv.keep_info`` can keep (the cheap ones; flight and too_slow are absent after a blow-up)."""
+LEAN_INFO = ("distance", "fell", "physics_blowup", "time", "flight", "too_slow", "too_fast")
+"""The info keys ``Exo2DEnv.keep_info`` can keep (the cheap ones; flight, too_slow and too_fast are absent after a
+blow-up)."""
 SWITCH_RULES = ("step", "timer", "touchdown", "clock")
 """When the moving leg changes: every control step, every ``switch_period_s``, on touchdown, or with the gait clock."""
 REWARD_MODELS = ("case_report", "har", "both")
 """Which reward: the case report's eq. (3), the HAR paper's eq. (10), or their sum."""
+
+
+def _activity_speeds(name: str, value: Any) -> Tuple[Tuple[str, float], ...]:
+    """``value`` as (activity, m/s) pairs, each activity once and each speed a number in (0, 10], or an error
+    naming ``name`` and the entry."""
+    if not isinstance(value, (tuple, list)):
+        raise Exo2DError(f"{name} must be (activity, m/s) pairs, got {value!r}")
+    pairs = []
+    for entry in value:
+        if not (isinstance(entry, (tuple, list)) and len(entry) == 2):
+            raise Exo2DError(f"{name}: each entry is (activity, m/s), got {entry!r}")
+        activity, speed = entry
+        if activity not in ACTIVITIES:
+            raise Exo2DError(f"{name}: unknown activity {activity!r}: expected one of {', '.join(ACTIVITIES)}")
+        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not 0 < speed <= 10:
+            raise Exo2DError(f"{name}[{activity!r}] must be a speed in (0, 10] m/s, got {speed!r}")
+        pairs.append((activity, float(speed)))
+    if len({a for a, _ in pairs}) != len(pairs):
+        raise Exo2DError(f"{name} names an activity twice: {[a for a, _ in pairs]}")
+    return tuple(pairs)
 
 
 PER_JOINT = Numbers(3, Number(ge=0), names="hip, knee, ankle")
@@ -141,6 +162,12 @@ class EnvConfig:
     """End the episode when both feet are off the ground this long (s); None: never (a walk keeps a foot down)."""
     min_speed_mps: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="m/s")] = None
     """End the episode when the pelvis falls behind a line moving at this speed (m/s); None: never."""
+    max_speed_mps: Tuple[Tuple[str, float], ...] = ()
+    """A pace to keep: (activity, m/s) pairs; the episode ends when the pelvis's mean forward speed over the last
+    ``max_speed_window_s`` of that activity is above it (``info["too_fast"]``): a cap on the speed itself, where
+    ``Emphasis.speed_cap_mps`` caps only what speed earns. (): never."""
+    max_speed_window_s: Annotated[float, Number(gt=0, le=10, unit="s")] = 1.0
+    """The time over which that mean speed is taken (s); a window starts again when the activity changes."""
     min_speed_grace_s: Annotated[float, Number(ge=0, unit="s")] = 2.0
     """Head start of that line (s): it leaves x = 0 at this time."""
     min_speed_final_mps: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="m/s")] = None
@@ -175,6 +202,7 @@ class EnvConfig:
             needs_clock.append("clock_rate_action")
         if needs_clock and not self.gait.enabled:
             raise Exo2DError(f"EnvConfig.{needs_clock[0]} needs gait=GaitConfig(clock_hz=...) > 0 (a gait clock)")
+        object.__setattr__(self, "max_speed_mps", _activity_speeds("EnvConfig.max_speed_mps", self.max_speed_mps))
         if self.min_speed_final_mps is not None:
             if self.min_speed_mps is None:
                 raise Exo2DError("EnvConfig.min_speed_final_mps needs min_speed_mps (the speed the line starts at)")
@@ -190,7 +218,8 @@ class EnvConfig:
                                                                      step_rise_increment_m=None,
                                                                      slope_range_deg=None, step_run_range_m=None),
                                    activity=dataclasses.replace(self.activity, run_up_policy=None, run_up_legs=()),
-                                   min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None)
+                                   min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None,
+                                   max_speed_mps=())
 
     @property
     def substeps(self) -> int:
@@ -347,7 +376,9 @@ class Exo2DEnv(gym.Env):
     the ground that long (``info["flight"]``); with ``min_speed_mps`` set, when
     the pelvis falls behind a line that leaves x = 0 at ``min_speed_grace_s``
     and moves at that speed, rising to ``min_speed_final_mps`` over
-    ``min_speed_ramp_s`` if set (``info["too_slow"]``). Truncated after
+    ``min_speed_ramp_s`` if set (``info["too_slow"]``); with ``max_speed_mps``
+    set for the activity, when the pelvis's mean speed over the last
+    ``max_speed_window_s`` of it is above that pace (``info["too_fast"]``). Truncated after
     ``max_episode_seconds`` (20 s).
 
     ## Info
@@ -357,14 +388,14 @@ class Exo2DEnv(gym.Env):
     ``foot_contacts`` (left, right), ``foot_slip_speed`` (horizontal speed of each
     sole at its contact points, m/s), ``ankles`` (world x, y of the left and
     right ankle, m), ``sole_heights`` (each sole's lowest point above the ground,
-    m), ``flight`` and ``too_slow``. ``keep_info(keys)`` keeps only some of the
+    m), ``flight``, ``too_slow`` and ``too_fast``. ``keep_info(keys)`` keeps only some of the
     cheap ones (``LEAN_INFO``), as training does.
 
     ## Beyond the case report (all off by default)
     ``action_mode="position"`` (joint-angle targets) or ``"residual"`` (offsets
     from a reference gait on a clock, ``gait=GaitConfig(clock_hz=...)``) for
     position-controlled actuators; ``reward_leg="stance"``; ``stance_actuated``;
-    ``flight_limit_s`` and ``min_speed_mps`` terminations; the ``imitation`` and
+    ``flight_limit_s``, ``min_speed_mps`` and ``max_speed_mps`` terminations; the ``imitation`` and
     ``slip`` reward terms of ``exo2d.shaping``, which then appear in
     ``info["reward_terms"]`` too; ``mirror_phase`` (in the second half of each
     stride the observation is mirrored, left and right swapped and the clock
@@ -433,6 +464,11 @@ class Exo2DEnv(gym.Env):
         # The memory: the remembered entries' places in the observation, and their last readings (newest first).
         self._memory_index = [names.index(name) for name in MEMORY_ENTRIES] if config.memory_steps else []
         self._memory: Optional[collections.deque] = None
+        # The pace to keep per activity (max_speed_mps), and the pelvis's distances over its window (one more than
+        # the window's control steps: the first is where the window begins).
+        self._max_speeds_of = dict(config.max_speed_mps)
+        self._recent_m: collections.deque = collections.deque(
+            maxlen=max(1, int(round(config.max_speed_window_s * config.control_hz))) + 1)
         # The adaptive stair curriculum (Terrain.step_rise_increment_m): this env's stair height, and how its last
         # episode ended (whether at its time limit, and the height it gained or lost on stairs).
         self._stair_rise: Optional[float] = None
@@ -581,6 +617,7 @@ class Exo2DEnv(gym.Env):
         self.biped = biped_class()(self.space, c.body, angles, self.course.height_at)
         self._stepper = SpaceStepper(self.space)
         self._required_m = -c.min_speed_mps * c.min_speed_grace_s if c.min_speed_mps is not None else 0.0
+        self._recent_m.clear()  # the distances of the activity's last max_speed_window_s
         self._x0 = self.biped.pelvis.position.x
         self._time = 0.0
         self._clock_lag = 0.0  # strides the clock is behind time * clock_hz (clock_wait_mps, clock_rate_action)
@@ -639,20 +676,21 @@ class Exo2DEnv(gym.Env):
         self._last_terms = self._get_rew(scored, hip_prev_x)
         reward = float(sum(self._last_terms.values()))
         # 5. the episode's end, from the body's state
-        fell, flight, too_slow = self._episode_end()
+        fell, flight, too_slow, too_fast = self._episode_end()
         # 6. the gait clock, the moving leg, the activity and the label for the next step
         self._advance_clock(clock_action)
         self._update_moving_leg()
         self._next_activity()
         # 7. what the policy sees, and the info
         self._last_obs = self._observation()
-        info = self._info(moving, fell=fell, blowup=False, flight=flight, too_slow=too_slow)
-        if self.render_mode == "human" and not (flight or too_slow):
+        info = self._info(moving, fell=fell, blowup=False, flight=flight, too_slow=too_slow, too_fast=too_fast)
+        cut_short = flight or too_slow or too_fast  # ended by a training device, not by a fall
+        if self.render_mode == "human" and not cut_short:
             self.render()
-        self._ended = fell or flight or too_slow or truncated
+        self._ended = fell or cut_short or truncated
         if self._ended:
-            self._record_episode_end(lasted=not (fell or flight or too_slow))
-        return self._last_obs.copy(), reward, fell or flight or too_slow, truncated, info
+            self._record_episode_end(lasted=not (fell or cut_short))
+        return self._last_obs.copy(), reward, fell or cut_short, truncated, info
 
     def _get_rew(self, scored: int, hip_prev_x: float) -> Dict[str, float]:
         """The reward's terms for the step just taken; the reward is their sum. A student's place to edit.
@@ -746,8 +784,8 @@ class Exo2DEnv(gym.Env):
         self._read_contacts()
         self._airborne_s = 0.0 if self._contacts_down else self._airborne_s + self._control_dt
 
-    def _episode_end(self) -> Tuple[bool, bool, bool]:
-        """(fell, flight, too slow), decided from the body's state; moves the minimum-speed line on."""
+    def _episode_end(self) -> Tuple[bool, bool, bool, bool]:
+        """(fell, flight, too slow, too fast), decided from the body's state; moves the minimum-speed line on."""
         c = self.config
         (hip_l, _, _), (hip_r, _, _) = self._points
         pelvis_height = 0.5 * (hip_l[1] + hip_r[1])
@@ -759,7 +797,13 @@ class Exo2DEnv(gym.Env):
             speed_emphasis = emphasis.speed if emphasis is not None else 1.0
             self._required_m += self._line_speed() * speed_emphasis * self._control_dt
             too_slow = speed_emphasis > 0 and self.distance < self._required_m
-        return bool(fell), bool(flight), bool(too_slow)
+        too_fast = False
+        pace = self._max_speeds_of.get(self._activity) if self._max_speeds_of else None
+        if pace is not None:  # the mean speed over the activity's last max_speed_window_s
+            self._recent_m.append(self.distance)
+            if len(self._recent_m) == self._recent_m.maxlen:
+                too_fast = (self._recent_m[-1] - self._recent_m[0]) / c.max_speed_window_s > pace
+        return bool(fell), bool(flight), bool(too_slow), bool(too_fast)
 
     def _line_speed(self) -> float:
         """Speed of the minimum-speed line now (m/s): min_speed_mps, rising to min_speed_final_mps if set."""
@@ -1063,6 +1107,8 @@ class Exo2DEnv(gym.Env):
             front = max(leg[2][0] for leg in self._state.joints) + (a.level_lead_m if kind == "flat" else
                                                                      a.terrain_lead_m)
             self.course.switch(kind, max(front, self.course.sections[-1].x0 + 1e-3))
+        if activity != self._activity:
+            self._recent_m.clear()  # a pace (max_speed_mps) is kept from the activity's start
         self._activity = activity
         self.set_label(label if label is not None else activity)
 
@@ -1117,11 +1163,11 @@ class Exo2DEnv(gym.Env):
         self._info_keys = keys
 
     def _info(self, moving: int, fell: bool, blowup: bool, flight: Optional[bool] = None,
-              too_slow: Optional[bool] = None) -> Dict[str, Any]:
-        """The step's info; ``flight`` and ``too_slow`` are left out where None (a physics blow-up)."""
+              too_slow: Optional[bool] = None, too_fast: Optional[bool] = None) -> Dict[str, Any]:
+        """The step's info; ``flight``, ``too_slow`` and ``too_fast`` are left out where None (a physics blow-up)."""
         if self._info_keys is not None:
             lean = {"distance": self.distance, "fell": fell, "physics_blowup": blowup, "time": self._time,
-                    "flight": flight, "too_slow": too_slow}
+                    "flight": flight, "too_slow": too_slow, "too_fast": too_fast}
             return {key: lean[key] for key in self._info_keys if lean[key] is not None}
         info: Dict[str, Any] = dict(self._measures)
         if self._activity is not None:
@@ -1137,7 +1183,7 @@ class Exo2DEnv(gym.Env):
             **self._feet_info(),
         })
         if flight is not None:
-            info.update(flight=flight, too_slow=too_slow)
+            info.update(flight=flight, too_slow=too_slow, too_fast=too_fast)
         return info
 
     def _feet_info(self) -> Dict[str, np.ndarray]:

@@ -772,3 +772,56 @@ def test_quick_is_walk_stopped_sooner():
     from exo2d.train import bundled_stand_in
 
     assert bundled_stand_in(QUICK, seed=0) == bundled_stand_in(WALK, seed=0) == bundled_dir("walk")
+
+
+def test_a_pace_ends_the_episode_when_the_pelvis_goes_faster_over_its_window():
+    """max_speed_mps: the mean speed over the activity's last window, from the activity's start (real physics)."""
+    from exo2d.activity import ActivityConfig
+    from exo2d.env import EnvConfig, Exo2DEnv
+
+    config = EnvConfig(activity=ActivityConfig(activity="walk"), max_speed_mps=[["walk", 0.5]],
+                       max_speed_window_s=0.5, fall_height=-5.0, fall_tilt_deg=179.0)
+    assert config.max_speed_mps == (("walk", 0.5),)  # JSON's lists, as --set gives them, become pairs
+    env = Exo2DEnv(config=config)
+
+    def steps_to_end(push_after: int):
+        env.reset(seed=0)
+        for step in range(1, 60):
+            if step == push_after:
+                for body in env.biped._bodies:
+                    body.velocity = (3.0, 0.0)  # throw the whole body forwards
+            *_, terminated, _, info = env.step(np.zeros(6))
+            if terminated:
+                return step, info
+        return step, info
+
+    still, info = steps_to_end(push_after=1000)
+    assert still == 59 and not info["too_fast"]  # standing keeps the pace
+    step, info = steps_to_end(push_after=1)
+    assert info["too_fast"] and not info["fell"]
+    assert 15 <= step <= 17  # the window (15 control steps) must fill first
+    # a change of activity starts the window again; another activity has no pace
+    env.reset(seed=0)
+    for body in env.biped._bodies:
+        body.velocity = (3.0, 0.0)
+    for step in range(1, 30):
+        if step == 10:
+            env.set_activity("slope")
+        *_, terminated, _, info = env.step(np.zeros(6))
+        assert not terminated, step
+    assert not info["too_fast"]
+    assert config.for_evaluation().max_speed_mps == ()  # training only
+
+
+@pytest.mark.parametrize("value, message", [
+    ([["run", 0.5]], "unknown activity 'run'"),
+    ([["walk", 0.0]], r"\['walk'\] must be a speed in \(0, 10\] m/s, got 0.0"),
+    ([["walk", 0.5], ["walk", 0.6]], "names an activity twice"),
+    ([["walk"]], r"each entry is \(activity, m/s\)"),
+    (0.5, "must be \\(activity, m/s\\) pairs, got 0.5"),
+])
+def test_a_pace_names_what_is_wrong_with_it(value, message):
+    from exo2d.env import EnvConfig
+
+    with pytest.raises(ValueError, match=r"EnvConfig.max_speed_mps.*" + message):
+        EnvConfig(max_speed_mps=value)
