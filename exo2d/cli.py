@@ -94,13 +94,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
     import json
 
     from . import fast_path
-    from .presets import get_preset, with_settings
+    from .presets import get_preset, with_ppo_settings, with_settings
 
     preset = get_preset(args.preset)
-    if args.set:
+    if args.set or args.ppo:
         if args.resume:
-            raise Exo2DError("a resumed run keeps its own settings: leave out --set")
-        preset = with_settings(preset, args.set)  # a bad setting is refused before torch is even imported
+            raise Exo2DError("a resumed run keeps its own settings: leave out " + ("--set" if args.set else "--ppo"))
+        preset = with_settings(preset, args.set or [])  # a bad setting is refused before torch is even imported
+        preset = with_ppo_settings(preset, args.ppo or [])
     from .train import bundled_stand_in, check_out_folder, copy_bundled_result, resume_point, train
     out = args.out or f"runs/{preset.name}"
     steps = args.steps if args.steps is not None else preset.total_timesteps
@@ -395,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--set", action="append", metavar="FIELD=VALUE",
                        help="change one env setting of the preset, e.g. reward.c_forward=20 or min_speed_mps=null "
                             "(repeat for more; each is recorded in preset.json)")
+    train.add_argument("--ppo", action="append", metavar="FIELD=VALUE",
+                       help="change one PPO setting of the preset, e.g. gamma=0.99 or learning_rate=1e-4 (repeat "
+                            "for more; each is recorded in preset.json)")
     train.add_argument("--checkpoints", type=_positive_int, metavar="N",
                        help="checkpoints to save along the way, each with a GIF (default: the preset's)")
     train.add_argument("--resume", action="store_true", help="continue the policy in DIR up to --steps")

@@ -215,6 +215,22 @@ def with_settings(preset: Preset, settings: Sequence[str]) -> Preset:
     return changed
 
 
+def with_ppo_settings(preset: Preset, settings: Sequence[str]) -> Preset:
+    """``preset`` with PPO settings changed (``["gamma=0.99", "learning_rate=1e-4"]``), each recorded as a Change.
+
+    A field ``PPOConfig`` does not have, or a value it does not accept, is refused by name before any work.
+    """
+    known = {f.name for f in dataclasses.fields(PPOConfig)}
+    values, changes = {}, list(preset.changes)
+    for text in settings:
+        key, value = parse_setting(text)
+        if key not in known:
+            raise Exo2DError(f"--ppo {key}: PPOConfig has no field {key!r} (fields: {', '.join(sorted(known))})")
+        values[key] = tuple(value) if isinstance(value, list) else value  # net_arch=[128,128]
+        changes.append(Change(f"ppo.{key} = {value!r}", "set for this run (--ppo)"))
+    return dataclasses.replace(preset, ppo=dataclasses.replace(preset.ppo, **values), changes=tuple(changes))
+
+
 def env_config_to_dict(config: EnvConfig) -> Dict[str, Any]:
     """Plain values of an ``EnvConfig`` (JSON-ready)."""
     return dataclasses.asdict(config)

@@ -223,6 +223,26 @@ def test_set_changes_one_env_setting_and_records_it():
                                                      "gait.swing_ankle_deg = 0"]
 
 
+def test_ppo_changes_one_ppo_setting_and_records_it():
+    from exo2d.presets import get_preset, with_ppo_settings
+
+    preset = with_ppo_settings(get_preset("har-walk"), ["gamma=0.99", "net_arch=[128, 128]"])
+    assert (preset.ppo.gamma, preset.ppo.net_arch) == (0.99, (128, 128))
+    assert preset.ppo.learning_rate == get_preset("har-walk").ppo.learning_rate  # the others stay
+    assert [c.what for c in preset.changes[-2:]] == ["ppo.gamma = 0.99", "ppo.net_arch = [128, 128]"]
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("gama=0.99", "--ppo gama: PPOConfig has no field 'gama'"),
+    ("gamma=2", "gamma must be"),
+    ("gamma", "a setting is FIELD=VALUE"),
+])
+def test_a_bad_ppo_setting_is_one_line_before_any_work(tmp_path, setting, message):
+    result = run("train", "--preset", "walk", "--ppo", setting, "--out", str(tmp_path / "run"))
+    assert result.returncode == 2 and message in result.stderr and result.stderr.count("\n") == 1
+    assert result.stdout == "" and not (tmp_path / "run").exists()
+
+
 @pytest.mark.parametrize("setting, message", [
     ("reward.c_fwd=3", "RewardConfig has no field 'c_fwd'"),
     ("speed=3", "EnvConfig has no field 'speed'"),
