@@ -917,10 +917,16 @@ class Exo2DEnv(gym.Env):
     def _advance_clock(self, clock_action: float) -> None:
         """With the reference's ``clock_wait_mps`` set, the clock ran slower over the step just taken when the pelvis
         was slower than that: at the pelvis's share of it, and at least ``CLOCK_MIN_RATE``. With
-        ``clock_rate_action``, it ran at the rate the action's seventh entry asked for."""
+        ``clock_rate_action``, it ran at the rate the action's seventh entry asked for, times the reference's
+        ``cadence``."""
         c = self.config
         if clock_action:
             self._clock_lag -= c.clock_rate_action * clock_action * self._control_dt * c.gait.clock_hz
+        cadence = self._reference.cadence
+        if cadence != 1.0:  # the mode's cadence scales the rate the policy asked for; it blends in with its mode
+            asked = 1.0 + c.clock_rate_action * clock_action
+            slowing = self._blend_weight(self._time) * (1.0 - cadence) * asked
+            self._clock_lag += slowing * self._control_dt * c.gait.clock_hz
         wait = self._reference.clock_wait_mps
         if wait > 0:
             rate = min(1.0, max(CLOCK_MIN_RATE, self._state.pelvis_velocity[0] / wait))

@@ -73,6 +73,9 @@ class GaitConfig:
     stance_ankle_deg: NonNegative = 0.0
     """Dorsiflexion the reference adds over early and mid stance (degrees): the shank leans further over the foot,
     which carries the hips over a foot planted on a higher stair while the knee is still bent."""
+    cadence: Annotated[float, Number(ge=0.25, le=2)] = 1.0
+    """The share of ``clock_hz`` this reference's clock runs at (a mode's cadence; with ``clock_rate_action`` the
+    policy's rate is a share of it): below 1, a mode for stairs down can take its steps slower than the walk's."""
     clock_wait_mps: NonNegative = 0.0
     """The clock waits for the body: while the pelvis moves forward slower than this (m/s), the clock runs at
     that share of ``clock_hz`` (at least ``CLOCK_MIN_RATE``), so a stalled walker's swing leg is not carried on

@@ -191,6 +191,33 @@ def test_a_clock_rate_action_holds_back_or_hurries_the_gait_clock():
         Exo2DEnv(clock_rate_action=0.5)  # the case report's env has no clock
 
 
+def test_a_modes_cadence_scales_the_clock_and_the_rate_the_policy_asks_for():
+    """GaitConfig.cadence: a mode's clock runs at that share of clock_hz, the policy's rate on top of it."""
+    from exo2d.activity import ActivityConfig
+    from exo2d.presets import WALK
+
+    config = WALK.env_config(clock_rate_action=0.5, mirror_phase=False, activity=ActivityConfig(
+        activity="stairs_down", gaits=(("stairs_down", (("cadence", 0.6),)),), mode_blend_s=0.0))
+    names = observation_names(config)
+    sin_i, cos_i = names.index("clock_sin"), names.index("clock_cos")
+    phases = {}
+    for rate in (-1.0, 0.0, 0.6):
+        env = Exo2DEnv(config=config)
+        env.reset(seed=0)
+        for _ in range(15):  # 0.5 s
+            obs, *_ = env.step(np.array([0, 0, 0, 0, 0, 0, rate], dtype=np.float32))
+        phases[rate] = (math.atan2(obs[sin_i], obs[cos_i]) / (2 * math.pi)) % 1.0
+    assert phases[0.0] == pytest.approx(0.6 * 0.45, abs=1e-5)  # 0.5 s at 0.6 of 0.9 Hz
+    assert phases[-1.0] == pytest.approx(0.6 * 0.5 * 0.45, abs=1e-5)
+    assert phases[0.6] == pytest.approx(0.6 * 1.3 * 0.45, abs=1e-5)
+    env.set_activity("walk")  # the walk's mode: its own cadence again
+    before = env._phase()
+    env.step(np.zeros(7, dtype=np.float32))
+    assert env._phase() - before == pytest.approx(0.9 / 30, abs=1e-9)
+    with pytest.raises(ValueError, match="GaitConfig.cadence"):
+        GaitConfig(clock_hz=0.9, cadence=0.1)
+
+
 def test_a_start_ramp_grows_the_reference_from_standing():
     """start_ramp_s: at an episode's start the servos track a reference that grows from standing, so with zero
     residuals the joints first move a fraction of what they move without the ramp, then the same gait."""
