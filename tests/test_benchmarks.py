@@ -134,16 +134,20 @@ def test_the_tread_chain_is_the_up_chains_first_two_stages(tmp_path):
     assert tread.settings(0.04) == experts.stage_settings(up[1], tmp_path)
 
 
-KEPT = BENCHMARKS / "experts" / "seed0"
+KEPT = BENCHMARKS / "experts"
+SEED0 = KEPT / "seed0"
+KEPT_FOLDERS = sorted(f"{seed.name}/{p.name}" for seed in KEPT.glob("seed*") for p in seed.iterdir() if p.is_dir())
+"""Every kept training folder, as ``seedS/stage``."""
 
 
-@pytest.mark.parametrize("folder", sorted(p.name for p in KEPT.iterdir() if p.is_dir()) if KEPT.is_dir() else [])
-def test_each_kept_expert_loads_and_acts_on_its_own_terrain(folder):
+@pytest.mark.parametrize("kept", KEPT_FOLDERS)
+def test_each_kept_expert_loads_and_acts_on_its_own_terrain(kept):
     from exo2d.compare import row_config
     from exo2d.env import Exo2DEnv
     from exo2d.policies import load_policy
 
-    policy = load_policy(KEPT / folder)  # weights and statistics as plain data: nothing runs when loaded
+    seed, folder = kept.split("/")
+    policy = load_policy(KEPT / kept)  # weights and statistics as plain data: nothing runs when loaded
     checkpoint = folder.split("-")[-1]  # "down-8-651k": a stage's checkpoint, its steps in its name
     if checkpoint.endswith("k"):
         assert round(policy.steps / 1000) == int(checkpoint[:-1])
@@ -155,7 +159,8 @@ def test_each_kept_expert_loads_and_acts_on_its_own_terrain(folder):
     action = policy(obs)
     assert action.shape == env.action_space.shape and np.all(np.isfinite(action))
     env.step(action)
-    assert f"`{folder}`" in (KEPT.parent / "README.md").read_text(), "each kept folder is in the README's table"
+    if seed == "seed0":  # seeds 1 and 2 keep whole chains, which the README names as ranges
+        assert f"`{folder}`" in (KEPT / "README.md").read_text(), "each kept folder is in the README's table"
 
 
 @pytest.mark.slow
@@ -194,9 +199,9 @@ def test_checkpoints_come_in_order_of_steps_then_the_final_policy_once(tmp_path)
 
     stairs = _script("stairs")
     run = tmp_path / "run"
-    shutil.copytree(KEPT / "up-6", run)
+    shutil.copytree(SEED0 / "up-6", run)
     for steps, source in ((300, "up-5"), (100, "up-2"), (600, "up-6")):  # the last one is the final policy's copy
-        shutil.copytree(KEPT / source, run / "checkpoints" / f"steps_{steps:09d}")
+        shutil.copytree(SEED0 / source, run / "checkpoints" / f"steps_{steps:09d}")
     (run / "checkpoints" / "steps_000000900").mkdir()  # an interrupted save: no policy in it
     assert stairs._with_checkpoints(str(run)) == [str(run / "checkpoints" / "steps_000000100"),
                                                    str(run / "checkpoints" / "steps_000000300"), str(run)]
@@ -205,11 +210,11 @@ def test_checkpoints_come_in_order_of_steps_then_the_final_policy_once(tmp_path)
 
 def test_stairs_names_the_candidate_with_the_fewest_falls(monkeypatch, capsys):
     stairs = _script("stairs")
-    monkeypatch.setattr(sys, "argv", ["stairs.py", str(KEPT / "up-6"), str(KEPT / "up-2"), "--rows", "stairs_up",
+    monkeypatch.setattr(sys, "argv", ["stairs.py", str(SEED0 / "up-6"), str(SEED0 / "up-2"), "--rows", "stairs_up",
                                       "--episodes", "1", "--seed", "2000", "--rise", "0.05"])
     stairs.main()
     lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in lines[:2]] == [str(KEPT / "up-6"), str(KEPT / "up-2")]
+    assert [line.split()[0] for line in lines[:2]] == [str(SEED0 / "up-6"), str(SEED0 / "up-2")]
     assert lines[2].startswith("fewest falls (") and "in 1 episodes, seeds 2000 on)" in lines[2]
     named = lines[2].split(": ", 1)[1].split(", ")
     fell = {line.split()[0]: "falls 100%" in line for line in lines[:2]}
