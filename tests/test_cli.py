@@ -232,26 +232,18 @@ def test_ppo_changes_one_ppo_setting_and_records_it():
     assert [c.what for c in preset.changes[-2:]] == ["ppo.gamma = 0.99", "ppo.net_arch = [128, 128]"]
 
 
-@pytest.mark.parametrize("setting, message", [
-    ("gama=0.99", "--ppo gama: PPOConfig has no field 'gama'"),
-    ("gamma=2", "gamma must be"),
-    ("gamma", "a setting is FIELD=VALUE"),
+@pytest.mark.parametrize("option, setting, message", [
+    ("--set", "reward.c_fwd=3", "RewardConfig has no field 'c_fwd'"),
+    ("--set", "speed=3", "EnvConfig has no field 'speed'"),
+    ("--set", "reward.c_forward=abc", "RewardConfig.c_forward must be a finite number, got 'abc'"),
+    ("--set", "gait.clock_hz=-1", "GaitConfig.clock_hz must be"),
+    ("--set", "c_forward", "a setting is FIELD=VALUE"),
+    ("--ppo", "gama=0.99", "--ppo gama: PPOConfig has no field 'gama'"),
+    ("--ppo", "gamma=2", "gamma must be"),
+    ("--ppo", "gamma", "a setting is FIELD=VALUE"),
 ])
-def test_a_bad_ppo_setting_is_one_line_before_any_work(tmp_path, setting, message):
-    result = run("train", "--preset", "walk", "--ppo", setting, "--out", str(tmp_path / "run"))
-    assert result.returncode == 2 and message in result.stderr and result.stderr.count("\n") == 1
-    assert result.stdout == "" and not (tmp_path / "run").exists()
-
-
-@pytest.mark.parametrize("setting, message", [
-    ("reward.c_fwd=3", "RewardConfig has no field 'c_fwd'"),
-    ("speed=3", "EnvConfig has no field 'speed'"),
-    ("reward.c_forward=abc", "RewardConfig.c_forward must be a finite number, got 'abc'"),
-    ("gait.clock_hz=-1", "GaitConfig.clock_hz must be"),
-    ("c_forward", "a setting is FIELD=VALUE"),
-])
-def test_a_bad_setting_is_one_line_before_any_work(tmp_path, setting, message):
-    result = run("train", "--preset", "walk", "--set", setting, "--out", str(tmp_path / "run"))
+def test_a_bad_setting_is_one_line_before_any_work(tmp_path, option, setting, message):
+    result = run("train", "--preset", "walk", option, setting, "--out", str(tmp_path / "run"))
     assert result.returncode == 2 and message in result.stderr and result.stderr.count("\n") == 1
     assert result.stdout == "" and not (tmp_path / "run").exists()
 
