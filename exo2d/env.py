@@ -798,7 +798,7 @@ class Exo2DEnv(gym.Env):
             self._required_m += self._line_speed() * speed_emphasis * self._control_dt
             too_slow = speed_emphasis > 0 and self.distance < self._required_m
         too_fast = False
-        pace = self._max_speeds_of.get(self._activity) if self._max_speeds_of else None
+        pace = self._max_speeds_of.get(self._activity)
         if pace is not None:  # the mean speed over the activity's last max_speed_window_s
             self._recent_m.append(self.distance)
             if len(self._recent_m) == self._recent_m.maxlen:
