@@ -49,6 +49,8 @@ class PPOConfig:
     """Hidden layers of the policy and the value network (the HAR paper: 2 x 64)."""
     log_std_init: Finite = 0.0
     """Initial log standard deviation of the Gaussian policy."""
+    warm_start_std: NonNegative = 0.0
+    """With a warm start (``--init-from``), every action's exploration std set to this; 0 keeps the source's."""
     normalize_reward: Switch = True
     """VecNormalize the reward (without it nothing survived with gamma = 1)."""
     subprocess: Switch = False

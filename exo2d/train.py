@@ -244,7 +244,7 @@ ACTION_KEYS = ("action_net.weight", "action_net.bias", "log_std")
 
 
 def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env_names: List[str],
-               env_config: Optional[EnvConfig] = None) -> None:
+               env_config: Optional[EnvConfig] = None, std: Optional[float] = None) -> None:
     """Copy a trained policy's weights and observation statistics into a new ``model`` (fine-tuning).
 
     The source's observation entries must all be in ``env_names`` (the new env
@@ -259,7 +259,8 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
     or narrower ``residual_range_rad`` rescales the action layer and the
     exploration noise, so that every joint offset the source asked for (in
     radians) is asked for again; only offsets beyond the old range, which the
-    source's clipping cut off, now reach further.
+    source's clipping cut off, now reach further. ``std`` (``PPOConfig.warm_start_std``) sets every
+    action's exploration noise to that standard deviation instead of the source's.
     """
     from .policies import load_policy
 
@@ -298,6 +299,8 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
         for key in ACTION_KEYS:  # the six joints' entries (a clock-rate action is not an offset)
             target[key] = target[key].clone()
             target[key][:6] = target[key][:6] + math.log(ratio) if key == "log_std" else target[key][:6] * ratio
+    if std is not None:
+        target["log_std"] = torch.full_like(target["log_std"], math.log(std))
     model.policy.load_state_dict(target)
     if trained.normalizer is not None:
         rms, source_rms = normalizer.obs_rms, trained.normalizer.obs_rms
@@ -506,7 +509,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
             vec = VecNormalize(vec, norm_obs=True, norm_reward=ppo_config.normalize_reward, gamma=ppo_config.gamma)
             model = _new_model(vec, ppo_config, seed)
             if preset_info["init_from"]:
-                warm_start(model, vec, preset_info["init_from"], preset_info["observation_names"], env_config)
+                warm_start(model, vec, preset_info["init_from"], preset_info["observation_names"], env_config,
+                           std=ppo_config.warm_start_std or None)
             done_before = 0
             start_wall = 0.0
         _write_json(folder / PRESET_FILE, preset_info)

@@ -324,6 +324,29 @@ def test_a_warm_start_with_a_clock_rate_action_acts_like_its_source_with_the_clo
     vec.close()
 
 
+def test_a_warm_start_with_its_own_exploration_noise_keeps_the_sources_actions():
+    """PPOConfig.warm_start_std: the Gaussian's spread replaced, its mean (the deterministic action) kept."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exo2d.env import observation_names
+    from exo2d.train import make_vec_env, warm_start
+
+    config = get_preset("walk").env_config()
+    vec = VecNormalize(make_vec_env(config, TINY, seed=0))
+    model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": [64, 64]}, device="cpu", seed=0)
+    warm_start(model, vec, "walk", list(observation_names(config)), config, std=0.1)
+    source = load_policy("walk")
+    obs, _ = source.make_env().reset(seed=0)
+    with torch.no_grad():
+        distribution = model.policy.get_distribution(torch.as_tensor(vec.normalize_obs(obs)[None])).distribution
+    assert np.allclose(distribution.stddev.numpy(), 0.1)
+    assert not np.allclose(source.model.policy.log_std.detach().numpy(), np.log(0.1))  # a change, not the same
+    assert np.allclose(np.clip(distribution.mean.numpy()[0], -1, 1), source(obs), atol=1e-5)
+    vec.close()
+
+
 def test_a_policy_with_a_clock_rate_action_trains_loads_and_is_refused_by_a_six_action_env(tmp_path):
     folder = tmp_path / "clock"
     train(tiny("walk", clock_rate_action=0.5), folder, steps=512, seed=0, progress_bar=False, gif_seconds=0.5,
