@@ -241,6 +241,8 @@ def _frozen(normalizer: VecNormalize) -> ObservationNormalizer:
 
 ACTION_KEYS = ("action_net.weight", "action_net.bias", "log_std")
 """The policy's parameters with one row per action."""
+FIRST_LAYERS = ("mlp_extractor.policy_net.0.weight", "mlp_extractor.value_net.0.weight")
+"""The parameters that weigh the observation's entries."""
 
 
 def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env_names: List[str],
@@ -259,7 +261,8 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
     or narrower ``residual_range_rad`` rescales the action layer and the
     exploration noise, so that every joint offset the source asked for (in
     radians) is asked for again; only offsets beyond the old range, which the
-    source's clipping cut off, now reach further. ``std`` (``PPOConfig.warm_start_std``) sets every
+    source's clipping cut off, now reach further. A wider ``net_arch`` (as many layers, each at least as wide)
+    gets the source's units and starts out acting exactly like it. ``std`` (``PPOConfig.warm_start_std``) sets every
     action's exploration noise to that standard deviation instead of the source's.
     """
     from .policies import load_policy
@@ -272,26 +275,16 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
                          f"{', '.join(missing)} in its observation")
     index = [env_names.index(name) for name in source_names]
     target = model.policy.state_dict()
-    for key, value in trained.model.policy.state_dict().items():
+    theirs = trained.model.policy.state_dict()
+    extra = [key for key in target if key not in theirs]
+    if extra:
+        raise Exo2DError(f"{source}: cannot start from this policy: this network has {extra[0]}, it does not "
+                         "(a deeper net_arch?)")
+    for key, value in theirs.items():
         if key not in target:
             raise Exo2DError(f"{source}: cannot start from this policy: its network has {key}, this one does not")
-        same_inputs = value.ndim != 2 or value.shape[1] != len(source_names) or index == list(range(len(index)))
-        if value.shape == target[key].shape and same_inputs:
-            target[key] = value.clone()
-        elif (value.ndim == 2 and value.shape[1] == len(source_names)
-              and target[key].shape == (value.shape[0], len(env_names))):
-            widened = torch.zeros_like(target[key])
-            widened[:, index] = value
-            target[key] = widened
-        elif key in ACTION_KEYS and target[key].shape[0] == value.shape[0] + 1 == 7:  # an added clock-rate action
-            widened = torch.zeros_like(target[key])  # its mean starts at 0: the clock at its own rate
-            widened[:6] = value
-            if key == "log_std":
-                widened[6] = value.mean()
-            target[key] = widened
-        else:
-            raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
-                             f"{tuple(target[key].shape)} here (another net_arch?)")
+        columns = index if key in FIRST_LAYERS else list(range(value.shape[-1]))
+        target[key] = _embedded(key, value, target[key], columns, source)
     old, new = trained.env_config, env_config
     if (new is not None and old.action_mode == new.action_mode == "residual"
             and old.residual_range_rad != new.residual_range_rad):
@@ -314,6 +307,35 @@ def warm_start(model: Any, normalizer: Any, source: Union[str, os.PathLike], env
                 rms.mean[i] = source_rms.mean[source_names.index(remembered[0])]
                 rms.var[i] = source_rms.var[source_names.index(remembered[0])]
         rms.count = source_rms.count
+
+
+def _embedded(key: str, value: Any, goal: Any, columns: List[int], source: Any) -> Any:
+    """``value``, one of the source network's parameters, placed in ``goal``, the new network's, so that the new
+    network computes what the source did.
+
+    A weight's ``columns`` are where its inputs went (the observation's entries the source saw, or the first units
+    of a wider layer below); the other inputs get weight 0. A wider layer's added units keep their random start:
+    their outputs reach nothing (the layer above gives them weight 0), so they can learn without changing a
+    single action at first (Net2Net's function-preserving growth, Chen et al. 2016). An added clock-rate action
+    starts at 0 (the clock at its own rate) with the source's mean exploration noise.
+    """
+    rows = value.shape[0]
+    if key in ACTION_KEYS and goal.shape[0] not in (rows, 7 if rows == 6 else rows):
+        raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
+                         f"{tuple(goal.shape)} here")
+    wider = goal.ndim == value.ndim and goal.shape[0] >= rows and (value.ndim == 1 or goal.shape[1] > max(columns))
+    if not wider or (key == "value_net.weight" and goal.shape[0] != rows):
+        raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
+                         f"{tuple(goal.shape)} here (a narrower net_arch?)")
+    placed = goal.clone()
+    if key in ACTION_KEYS:  # an added action row (the clock's rate) acts as "its own rate", not at random
+        placed[rows:] = value.mean() if key == "log_std" else 0.0
+    if value.ndim == 2:
+        placed[:rows] = 0.0
+        placed[:rows, columns] = value
+    else:
+        placed[:rows] = value
+    return placed
 
 
 def _new_model(vec: Any, ppo_config: PPOConfig, seed: int) -> Any:

@@ -347,6 +347,40 @@ def test_a_warm_start_with_its_own_exploration_noise_keeps_the_sources_actions()
     vec.close()
 
 
+def test_a_warm_start_into_a_wider_network_acts_like_its_source_and_a_deeper_or_narrower_one_is_refused():
+    """net_arch (128, 96) from walk's (64, 64): the added units start with no say in any action or value."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exo2d.env import observation_names
+    from exo2d.train import make_vec_env, warm_start
+
+    config = get_preset("har-walk").env_config(clock_rate_action=0.5)
+    names = list(observation_names(config))
+    vec = VecNormalize(make_vec_env(config, TINY, seed=0))
+    model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": [128, 96]}, device="cpu", seed=0)
+    warm_start(model, vec, "walk", names, config)
+    source = load_policy("walk")
+    env = source.make_env()
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        full = np.concatenate([obs, np.eye(5)[seed]]).astype(np.float32)
+        action, _ = model.predict(vec.normalize_obs(full), deterministic=True)
+        assert np.allclose(action[:6], source(obs), atol=1e-5) and action[6] == 0.0
+        with torch.no_grad():
+            value = model.policy.predict_values(torch.as_tensor(vec.normalize_obs(full)[None])).item()
+            their = source.model.policy.predict_values(torch.as_tensor(source.normalizer.normalize_obs(obs)[None]))
+        assert value == pytest.approx(their.item(), abs=1e-4)
+    hidden = model.policy.state_dict()["mlp_extractor.policy_net.0.weight"]
+    assert hidden.shape == (128, len(names)) and hidden[64:].abs().sum() > 0  # the added units start at random
+    for arch, says in (([64, 64, 64], "a deeper net_arch"), ([32, 64], "a narrower net_arch")):
+        other = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": arch}, device="cpu", seed=0)
+        with pytest.raises(Exo2DError, match=says):
+            warm_start(other, vec, "walk", names, config)
+    vec.close()
+
+
 def test_a_policy_with_a_clock_rate_action_trains_loads_and_is_refused_by_a_six_action_env(tmp_path):
     folder = tmp_path / "clock"
     train(tiny("walk", clock_rate_action=0.5), folder, steps=512, seed=0, progress_bar=False, gif_seconds=0.5,
