@@ -410,6 +410,13 @@ class Biped:
                 self._max_forces[j] = limit
             self._torques[j] = math.nan  # the torque cache no longer describes the motor
 
+    def push(self, speed_mps: float) -> None:
+        """Change every segment's forward speed by ``speed_mps`` (m/s): a shove of the whole body, its joints' speeds
+        kept (as legged_gym's pushes set a robot's base velocity)."""
+        for body in self._bodies:
+            vx, vy = body.velocity
+            body.velocity = (vx + speed_mps, vy)
+
     def hold(self, leg: int, angles: Sequence[float], stiffness: Sequence[float], damping: Sequence[float]) -> None:
         """Hold leg ``leg`` (0 left, 1 right) at joint ``angles`` (hip, knee, ankle; rad) with springs.
 

@@ -16,7 +16,7 @@ from gymnasium import spaces
 
 from .activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, Emphasis, activity_of_label
 from .body import ACTION_NAMES, JOINTS, LEGS, Biped, BodyConfig
-from .checks import Finite, Names, Nested, Number, Numbers, OneOf, Positive, Switch, validate
+from .checks import Finite, Interval, Names, Nested, Number, Numbers, OneOf, Positive, Switch, validate
 from .constants import GRAVITY
 from .chipmunk import SpaceStepper, biped_class
 from .errors import Exo2DError
@@ -168,6 +168,12 @@ class EnvConfig:
     ``Emphasis.speed_cap_mps`` caps only what speed earns. (): never."""
     max_speed_window_s: Annotated[float, Number(gt=0, le=10, unit="s")] = 1.0
     """The time over which that mean speed is taken (s); a window starts again when the activity changes."""
+    push_mps: Annotated[float, Number(ge=0, le=5, unit="m/s")] = 0.0
+    """Pushes (legged_gym's, Rudin et al. 2021): every ``push_interval_s`` the whole body's forward speed changes by
+    an amount drawn from -push_mps to +push_mps, so that the policy meets, and learns its way back from, speeds
+    its own gait seldom reaches. 0 (the default): none."""
+    push_interval_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.1, 60.0))] = (1.0, 3.0)
+    """Seconds from the start to the first push and between pushes, drawn from this range each time."""
     min_speed_grace_s: Annotated[float, Number(ge=0, unit="s")] = 2.0
     """Head start of that line (s): it leaves x = 0 at this time."""
     min_speed_final_mps: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="m/s")] = None
@@ -219,7 +225,7 @@ class EnvConfig:
                                                                      slope_range_deg=None, step_run_range_m=None),
                                    activity=dataclasses.replace(self.activity, run_up_policy=None, run_up_legs=()),
                                    min_speed_mps=None, min_speed_final_mps=None, flight_limit_s=None,
-                                   max_speed_mps=())
+                                   max_speed_mps=(), push_mps=0.0)
 
     @property
     def substeps(self) -> int:
@@ -395,7 +401,8 @@ class Exo2DEnv(gym.Env):
     ``action_mode="position"`` (joint-angle targets) or ``"residual"`` (offsets
     from a reference gait on a clock, ``gait=GaitConfig(clock_hz=...)``) for
     position-controlled actuators; ``reward_leg="stance"``; ``stance_actuated``;
-    ``flight_limit_s``, ``min_speed_mps`` and ``max_speed_mps`` terminations; the ``imitation`` and
+    ``flight_limit_s``, ``min_speed_mps`` and ``max_speed_mps`` terminations; pushes (``push_mps``, training
+    only, as those); the ``imitation`` and
     ``slip`` reward terms of ``exo2d.shaping``, which then appear in
     ``info["reward_terms"]`` too; ``mirror_phase`` (in the second half of each
     stride the observation is mirrored, left and right swapped and the clock
@@ -620,6 +627,7 @@ class Exo2DEnv(gym.Env):
         self._recent_m.clear()  # the distances of the activity's last max_speed_window_s
         self._x0 = self.biped.pelvis.position.x
         self._time = 0.0
+        self._next_push_s = self._push_gap() if c.push_mps > 0 else math.inf
         self._clock_lag = 0.0  # strides the clock is behind time * clock_hz (clock_wait_mps, clock_rate_action)
         self._steps = 0
         self._swing_time = 0.0
@@ -657,8 +665,10 @@ class Exo2DEnv(gym.Env):
         scored = moving if self.config.reward_leg == "moving" else 1 - moving
         hip_prev_x = self._points[scored][0][0]
         previous = self._state
-        # 1. the action drives the actuators
+        # 1. the action drives the actuators (and a training push comes, when one is due)
         self._actuate(action, moving)
+        if self._time >= self._next_push_s:
+            self._push()
         # 2. the physics runs for one control step
         impulses = self._simulate()
         truncated = self._steps >= self._max_steps
@@ -775,6 +785,17 @@ class Exo2DEnv(gym.Env):
         vx, vy = state.pelvis_velocity
         speed2 = vx ** 2 + vy ** 2 if state.finite else math.inf
         return speed2 > c.max_body_speed ** 2 or state.max_angular_speed > c.max_angular_speed
+
+    def _push_gap(self) -> float:
+        """Seconds to the next push (``push_interval_s``)."""
+        low, high = self.config.push_interval_s
+        return float(self.np_random.uniform(low, high))
+
+    def _push(self) -> None:
+        """Shove the whole body forwards or backwards (``push_mps``), and draw when the next push comes."""
+        push = self.config.push_mps
+        self.biped.push(float(self.np_random.uniform(-push, push)))
+        self._next_push_s = self._time + self._push_gap()
 
     def _read_out(self, state) -> None:
         """Take ``state`` as the body's state: joint points, soles, contacts, time in the air."""

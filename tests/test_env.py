@@ -1,5 +1,6 @@
 """The env with real Pymunk physics: API, determinism, alternation, episode ends, bad input."""
 
+import dataclasses
 import math
 import os
 import signal
@@ -811,6 +812,39 @@ def test_a_pace_ends_the_episode_when_the_pelvis_goes_faster_over_its_window():
         assert not terminated, step
     assert not info["too_fast"]
     assert config.for_evaluation().max_speed_mps == ()  # training only
+
+
+def test_pushes_change_the_whole_bodys_speed_at_drawn_times_the_same_for_the_same_seed():
+    """push_mps: a shove of every segment's forward speed, every push_interval_s (real physics), training only."""
+    from exo2d.env import EnvConfig, Exo2DEnv
+
+    def speeds(config, seed):
+        env = Exo2DEnv(config=config)
+        env.reset(seed=seed)
+        out = []
+        for _ in range(45):
+            before = [body.velocity.x for body in env.biped._bodies]
+            env.step(np.zeros(6))
+            out.append((before, [body.velocity.x for body in env.biped._bodies]))
+        return out
+
+    calm = EnvConfig(fall_height=-5.0, fall_tilt_deg=179.0)
+    pushed = dataclasses.replace(calm, push_mps=1.0, push_interval_s=(0.5, 0.5))
+    quiet, shoved = speeds(calm, 0), speeds(pushed, 0)
+    assert [np.allclose(q, s) for q, s in zip(quiet, shoved)].index(False) == 15  # the first push at 0.5 s
+    first = np.subtract(shoved[15][0], quiet[15][0])
+    assert np.allclose(first, 0.0)  # nothing moved it before
+    change = np.subtract(shoved[15][1], quiet[15][1])
+    assert 0.05 < abs(change[0]) <= 1.0  # the pelvis, by a drawn amount (the feet on the ground brake theirs)
+    env = Exo2DEnv(config=calm)
+    env.reset(seed=0)
+    before = [body.velocity for body in env.biped._bodies]
+    env.biped.push(0.7)  # every segment alike, its upward speed kept
+    assert [tuple(body.velocity) for body in env.biped._bodies] == [(vx + 0.7, vy) for vx, vy in before]
+    assert speeds(pushed, 0) == shoved and speeds(pushed, 1) != shoved  # the seed draws the pushes
+    assert pushed.for_evaluation().push_mps == 0.0
+    with pytest.raises(ValueError, match="EnvConfig.push_interval_s.*low <= high"):
+        EnvConfig(push_interval_s=(2.0, 1.0))
 
 
 @pytest.mark.parametrize("value, message", [
