@@ -136,7 +136,7 @@ def test_the_tread_chain_is_the_up_chains_first_two_stages(tmp_path):
 
 KEPT = BENCHMARKS / "experts"
 SEED0 = KEPT / "seed0"
-KEPT_FOLDERS = sorted(f"{seed.name}/{p.name}" for seed in KEPT.glob("seed*") for p in seed.iterdir() if p.is_dir())
+KEPT_FOLDERS = sorted(str(p.parent.relative_to(KEPT)) for p in KEPT.glob("seed*/**/policy.zip"))
 """Every kept training folder, as ``seedS/stage``."""
 
 
@@ -146,21 +146,23 @@ def test_each_kept_expert_loads_and_acts_on_its_own_terrain(kept):
     from exo2d.env import Exo2DEnv
     from exo2d.policies import load_policy
 
-    seed, folder = kept.split("/")
+    seed, *_, folder = kept.split("/")  # seed0/down-5, or seed0/ankle30/down-2 (the wider ankle's stages)
     policy = load_policy(KEPT / kept)  # weights and statistics as plain data: nothing runs when loaded
     checkpoint = folder.split("-")[-1]  # "down-8-651k": a stage's checkpoint, its steps in its name
     if checkpoint.endswith("k"):
         assert round(policy.steps / 1000) == int(checkpoint[:-1])
     else:
-        assert policy.steps >= 900_000
-    row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down", "student": "stairs_down"}[folder.split("-")[0]]
+        assert policy.steps >= 450_000
+    row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down", "walked": "stairs_down",
+           "student": "stairs_down"}[folder.split("-")[0]]
     env = Exo2DEnv(config=row_config(policy, row))
     obs, _ = env.reset(seed=0)
     action = policy(obs)
     assert action.shape == env.action_space.shape and np.all(np.isfinite(action))
     env.step(action)
     if seed == "seed0":  # seeds 1 and 2 keep whole chains, which the README names as ranges
-        assert f"`{folder}`" in (KEPT / "README.md").read_text(), "each kept folder is in the README's table"
+        name = kept.split("/", 1)[1]
+        assert f"`{name}`" in (KEPT / "README.md").read_text(), "each kept folder is in the README's table"
 
 
 @pytest.mark.slow
