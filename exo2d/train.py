@@ -320,11 +320,11 @@ def _embedded(key: str, value: Any, goal: Any, columns: List[int], source: Any) 
     starts at 0 (the clock at its own rate) with the source's mean exploration noise.
     """
     rows = value.shape[0]
-    if key in ACTION_KEYS and goal.shape[0] not in (rows, 7 if rows == 6 else rows):
-        raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
-                         f"{tuple(goal.shape)} here")
-    wider = goal.ndim == value.ndim and goal.shape[0] >= rows and (value.ndim == 1 or goal.shape[1] > max(columns))
-    if not wider or (key == "value_net.weight" and goal.shape[0] != rows):
+    if key in ACTION_KEYS:  # a row per action: the same actions, or a clock-rate action added to the six joints'
+        rows_fit = goal.shape[0] == rows or (rows == 6 and goal.shape[0] == 7)
+    else:  # a row per unit: a layer as wide or wider (the value head's one row stays one)
+        rows_fit = goal.shape[0] >= rows
+    if goal.ndim != value.ndim or not rows_fit or (value.ndim == 2 and goal.shape[1] <= max(columns)):
         raise Exo2DError(f"{source}: cannot start from this policy: {key} is {tuple(value.shape)} there and "
                          f"{tuple(goal.shape)} here (a narrower net_arch?)")
     placed = goal.clone()
