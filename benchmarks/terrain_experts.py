@@ -28,7 +28,14 @@ stage; this script is that description as code, so that one command rebuilds the
   ``up-9`` walked in for 0.5-1.1 s in four episodes of five, handed over at every moment of the step, and
   ``up-12``, 1.8M more of the same;
 - ``landing``: the walk on the landing after a climb: the slope expert, 900k steps twice with the stairs-up
-  expert climbing 2-5 s before it takes over told "walk" (half the starts at rest).
+  expert climbing 2-5 s before it takes over told "walk" (half the starts at rest);
+- ``slope30``, ``up30``, ``down30`` (not in the default): the experts on the body whose ankle dorsiflexes to 30
+  degrees, not 20 (the training reference's "A wider ankle"; ``--chains slope30,down30`` beside ``--chains
+  up30``): ``slope30-1`` and ``-2``, 450k steps each from ``slope`` (``slope30-1`` walks the stairs experts in);
+  ``up30``, 900k from ``up-9``; ``down30-1``, 1.8M from ``walk``, and ``down30-2``, 900k, in the stairs-down mode
+  sized to the ankle at 0.6 of the walk's cadence, then ``down30-3``, 900k walked in, from the checkpoint of
+  ``down30-2`` that fell least in 30 descents from rest (seeds 2000 on: ``stairs.py --checkpoints``, chosen once
+  and kept in ``down30-2/fewest_falls.json``).
 
 Each stage trains into ``OUT/seedS/STAGE``. A stage already trained to its steps is skipped, one cut short
 (Ctrl-C, SIGTERM, a lost session) resumes, so the command can be run again until it prints its last stage.
@@ -74,6 +81,9 @@ class Stage(NamedTuple):
     """Its ``--set`` strings beyond COMMON ({slope} and {climber} stand for those stages' folders)."""
     checkpoints: Optional[int] = None
     """Checkpoints it saves (``exo2d train --checkpoints``); None: the preset's 6."""
+    choose: Optional[str] = None
+    """A comparison row: the stage starts from the checkpoint of ``init`` (or ``init`` itself) that fell least on
+    it from rest (``fewest_falls``); None: from ``init``'s final policy."""
 
 
 def _emphasis(caps: Dict[str, float]) -> str:
@@ -109,8 +119,8 @@ CHOOSING_CHECKPOINTS = 18
 --checkpoints --seed 2000``)."""
 
 
-def _down(cap: float) -> tuple:
-    return ('activity.choices=["stairs_down"]', _gaits(stairs_down=STAIRS_DOWN_GAIT), _emphasis({"stairs_down": cap}))
+def _down(cap: float, gait: tuple = STAIRS_DOWN_GAIT) -> tuple:
+    return ('activity.choices=["stairs_down"]', _gaits(stairs_down=gait), _emphasis({"stairs_down": cap}))
 
 
 DOWN_8 = _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN + NEAR_START
@@ -118,8 +128,21 @@ DOWN_8 = _down(DOWN_CAPS_MPS[1]) + adaptive(0.12, 0.18) + WALKED_IN + NEAR_START
 DESCENT_FROM = "down-8/checkpoints/steps_000651264"
 """Where the descent's variants start: down-8's checkpoint with the fewest falls on seeds 2000 (``down-8-651k``)."""
 
+BODY_30 = ("body.ankle_range_deg=[-50,30]",)
+"""The body of the ``*30`` chains: the ankle dorsiflexes to 30 degrees (20 in ``BodyConfig``), so that a trailing
+leg standing on its tread can lower the body most of a 15 cm stair (``shaping.flat_foot_stance``)."""
+STAIRS_DOWN_30_GAIT = STAIRS_DOWN_GAIT + (("descent_knee_deg", 60.0), ("descent_ankle_deg", 28.0), ("cadence", 0.6))
+"""The stairs-down mode on that body: the one-tread step, a trailing knee bent 60 degrees with the ankle's 28 over
+the foot (12 cm lower, the hip over the flat foot), and the clock at 0.6 of the walk's: about 1.1 steps a second,
+where seeds 0 and 1 slowed to by themselves and seed 2, at the walk's cadence, took half-tread steps (37 % falls)."""
+SLOPE = ('activity.choices=["slope"]', "terrain.slope_range_deg=[-10,10]")
+WALKED_IN_30 = ("activity.run_up_policy={slope30}", "activity.mode_blend_s=0.2")
+"""Walked in by ``slope30-1``, the slope expert on the same body (a run-up walker must have the env's body)."""
+CHOOSING_SEED, CHOOSING_EPISODES = 2000, 30
+"""Where a stage with ``Stage.choose`` finds its start: the episodes and first seed of the measurement."""
+
 CHAINS: Dict[str, List[Stage]] = {
-    "slope": [Stage("slope", "walk", 900_000, ('activity.choices=["slope"]', "terrain.slope_range_deg=[-10,10]"))],
+    "slope": [Stage("slope", "walk", 900_000, SLOPE)],
     "up": [
         Stage("up-1", "walk", 1_800_000, UP + adaptive(0.02, 0.16)),
         Stage("up-2", "up-1", 900_000, UP + adaptive(0.04, 0.16)),
@@ -167,6 +190,18 @@ CHAINS: Dict[str, List[Stage]] = {
               + ('activity.run_up_legs=[["stairs_up", "{climber}", [2.0, 5.0]]]', "activity.run_up_share=0.5"))
         for i, init in ((1, "slope"), (2, "landing-1"))
     ],
+    "slope30": [Stage("slope30-1", "slope", 450_000, SLOPE + BODY_30),
+                Stage("slope30-2", "slope30-1", 450_000, SLOPE + BODY_30)],
+    "up30": [Stage("up30", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN_30 + NEAR_START + BODY_30,
+                   CHOOSING_CHECKPOINTS)],
+    "down30": [
+        Stage("down30-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0], STAIRS_DOWN_30_GAIT) + adaptive(0.02, 0.16)
+              + BODY_30),
+        Stage("down30-2", "down30-1", 900_000, _down(DOWN_CAPS_MPS[0], STAIRS_DOWN_30_GAIT) + adaptive(0.04, 0.16)
+              + BODY_30, 9),
+        Stage("down30-3", "down30-2", 900_000, _down(DOWN_CAPS_MPS[1], STAIRS_DOWN_30_GAIT) + adaptive(0.12, 0.18)
+              + WALKED_IN_30 + NEAR_START + BODY_30, CHOOSING_CHECKPOINTS, choose="stairs_down"),
+    ],
 }
 CLIMBER = "up-5"
 """The stairs-up expert that climbs before the landing (walked in, half the starts at rest)."""
@@ -177,14 +212,74 @@ def folder_of(root: Path, name: str) -> str:
     return name if name == "walk" else str(root / name)
 
 
+WALKERS = {"slope": "slope", "climber": CLIMBER, "slope30": "slope30-1"}
+"""The stages a ``{name}`` in a stage's settings stands for."""
+
+
 def stage_settings(stage: Stage, root: Path) -> List[str]:
-    names = {"slope": folder_of(root, "slope"), "climber": folder_of(root, CLIMBER)}
-    return list(COMMON) + [s.replace("{slope}", names["slope"]).replace("{climber}", names["climber"])
-                           for s in stage.settings]
+    settings = list(COMMON)
+    for setting in stage.settings:
+        for name, walker in WALKERS.items():
+            setting = setting.replace("{" + name + "}", folder_of(root, walker))
+        settings.append(setting)
+    return settings
 
 
-def command(stage: Stage, root: Path, seed: int) -> str:
-    words = ["exo2d", "train", "--preset", "har-walk", "--init-from", folder_of(root, stage.init), "--seed",
+CHOICE_FILE = "fewest_falls.json"
+"""Where ``fewest_falls`` keeps its choice, in the folder it chose among."""
+
+
+def fewest_falls(folder: Path, row: str, episodes: int = CHOOSING_EPISODES, seed: int = CHOOSING_SEED) -> str:
+    """The checkpoint of ``folder`` (or ``folder`` itself) that fell least in ``episodes`` episodes of ``row``
+    from rest, seeds ``seed`` on, as ``benchmarks/stairs.py FOLDER --checkpoints --rows ROW`` measures them (the
+    first of a tie). The choice and every candidate's falls go to ``folder/fewest_falls.json``; a choice made
+    there before for the same row, episodes and seed is read back, not measured again."""
+    from exo2d.compare import CompareConfig, _episode_metrics, _run, policy_controller
+    from exo2d.outputs import write_text
+    from exo2d.policies import load_policy
+
+    kept = folder / CHOICE_FILE
+    asked = {"row": row, "episodes": episodes, "seed": seed}
+    if kept.is_file():
+        record = json.loads(kept.read_text(encoding="utf-8"))
+        if {k: record.get(k) for k in asked} == asked:
+            return record["chosen"]
+    sys.path.insert(0, str(Path(__file__).parent))
+    try:
+        from stairs import _with_checkpoints  # the candidates stairs.py --checkpoints measures
+    finally:
+        sys.path.pop(0)
+    config = CompareConfig(seed=seed)
+    falls: Dict[str, int] = {}
+    for candidate in _with_checkpoints(str(folder)):
+        controller = policy_controller(candidate, load_policy(candidate))
+        falls[candidate] = sum(_episode_metrics(_run(controller, row, 10.0, seed + k, config)[0])["fell"]
+                               for k in range(episodes))
+        print(f"  {candidate}: {falls[candidate]} falls in {episodes} episodes of {row}", flush=True)
+    chosen = min(falls, key=falls.get)  # the first of the fewest, in the order of steps
+    write_text(kept, json.dumps({**asked, "chosen": chosen, "falls": falls}, indent=1) + "\n")
+    return chosen
+
+
+def start_of(stage: Stage, root: Path) -> str:
+    """The folder ``stage`` starts from: its ``init``'s, or with ``choose`` the one ``fewest_falls`` chose there
+    (measuring it the first time)."""
+    start = folder_of(root, stage.init)
+    return fewest_falls(Path(start), stage.choose) if stage.choose else start
+
+
+def planned_start(stage: Stage, root: Path) -> str:
+    """``start_of`` for ``--list``: the choice where it was made, else a placeholder that names it."""
+    if not stage.choose:
+        return folder_of(root, stage.init)
+    kept = root / stage.init / CHOICE_FILE
+    if kept.is_file():
+        return json.loads(kept.read_text(encoding="utf-8"))["chosen"]
+    return f"{root / stage.init}/checkpoints/FEWEST_FALLS_{stage.choose.upper()}"
+
+
+def command(stage: Stage, root: Path, seed: int, start: Optional[str] = None) -> str:
+    words = ["exo2d", "train", "--preset", "har-walk", "--init-from", start or planned_start(stage, root), "--seed",
              str(seed), "--steps", str(stage.steps), "--out", folder_of(root, stage.name)]
     if stage.checkpoints is not None:
         words += ["--checkpoints", str(stage.checkpoints)]
@@ -196,8 +291,8 @@ def command(stage: Stage, root: Path, seed: int) -> str:
 def needs(stage: Stage) -> set:
     """The stages ``stage`` stands on: the one it starts from, and the walkers of its run-ups."""
     text = "".join(stage.settings)
-    return ({stage.init.split("/")[0]} | ({"slope"} if "{slope}" in text else set())
-            | ({CLIMBER} if "{climber}" in text else set())) - {"walk"}
+    return ({stage.init.split("/")[0]} | {walker for name, walker in WALKERS.items() if "{" + name + "}" in text}
+            ) - {"walk"}
 
 
 def steps_done(folder: Path) -> Optional[int]:
@@ -214,7 +309,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="runs/experts", help="stages go to OUT/seedS/STAGE")
     parser.add_argument("--chains", default="slope,up,down,landing",
-                        help=f"of {', '.join(CHAINS)}, in order (descent and at-pace: not in the default)")
+                        help=f"of {', '.join(CHAINS)}, in order (descent, at-pace and the *30 chains: not in the "
+                             "default)")
     parser.add_argument("--through", help="stop after this stage")
     parser.add_argument("--list", action="store_true", help="print the stages' commands and train nothing")
     args = parser.parse_args(argv)
@@ -250,9 +346,12 @@ def main(argv: Optional[List[str]] = None) -> int:
                     return 1
             preset = with_settings(get_preset("har-walk"), stage_settings(stage, root))
             started = time.perf_counter()
-            print(f"{stage.name}: {command(stage, root, args.seed)}", flush=True)
+            if stage.choose:
+                print(f"{stage.name}: choosing its start among {root / stage.init}'s checkpoints", flush=True)
+            start = start_of(stage, root)
+            print(f"{stage.name}: {command(stage, root, args.seed, start)}", flush=True)
             result = train(preset, out, steps=stage.steps, seed=None if done is not None else args.seed,
-                           progress_bar=False, resume=done is not None, init_from=folder_of(root, stage.init),
+                           progress_bar=False, resume=done is not None, init_from=start,
                            checkpoints=stage.checkpoints)
             wall = time.perf_counter() - started
             walls[chain] = walls.get(chain, 0.0) + wall

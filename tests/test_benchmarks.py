@@ -128,6 +128,67 @@ def test_a_stage_trained_is_skipped_and_one_cut_short_resumes(monkeypatch, capsy
     assert experts.steps_done(tmp_path / "seed0" / "up-1") == 3 * rollout
 
 
+def _env_of(stage, root):
+    return with_settings(get_preset("har-walk"), experts.stage_settings(stage, root)).env_config()
+
+
+def test_the_30_degree_chains_train_on_that_body_in_the_mode_sized_to_it(tmp_path):
+    stages = {s.name: s for chain in ("slope30", "up30", "down30") for s in experts.CHAINS[chain]}
+    assert [(s.name, s.init) for s in stages.values()] == [
+        ("slope30-1", "slope"), ("slope30-2", "slope30-1"), ("up30", "up-9"), ("down30-1", "walk"),
+        ("down30-2", "down30-1"), ("down30-3", "down30-2")]
+    envs = {name: _env_of(stage, tmp_path) for name, stage in stages.items()}
+    assert all(env.body.ankle_range_deg == (-50.0, 30.0) for env in envs.values())
+    assert _env_of(experts.CHAINS["down"][0], tmp_path).body.ankle_range_deg == (-50.0, 20.0)  # the body as it is
+    for name in ("down30-1", "down30-2", "down30-3"):
+        mode = dict(envs[name].activity.gait_changes_of("stairs_down"))
+        assert mode == {"hip_swing_deg": 10.0, "descent_knee_deg": 60.0, "descent_ankle_deg": 28.0, "cadence": 0.6}
+    walked_in = [name for name, env in envs.items() if env.activity.run_up_policy is not None]
+    assert walked_in == ["up30", "down30-3"]
+    assert {envs[n].activity.run_up_policy for n in walked_in} == {str(tmp_path / "slope30-1")}
+    assert experts.needs(stages["down30-3"]) == {"down30-2", "slope30-1"}
+    assert envs["down30-3"].activity.emphasis_of("stairs_down").speed_cap_mps == 0.4
+    assert envs["down30-3"].activity.terrain_lead_m == 0.4 and stages["down30-3"].choose == "stairs_down"
+    assert envs["slope30-2"].activity.choices == ("slope",) and envs["up30"].activity.choices == ("stairs_up",)
+
+
+def test_list_names_the_start_a_stage_chooses_and_then_the_choice(capsys, tmp_path):
+    assert experts.main(["--list", "--chains", "down30", "--seed", "1", "--out", str(tmp_path)]) == 0
+    last = shlex.split(capsys.readouterr().out.splitlines()[-1])
+    chosen_from = tmp_path / "seed1" / "down30-2"
+    assert last[last.index("--init-from") + 1] == f"{chosen_from}/checkpoints/FEWEST_FALLS_STAIRS_DOWN"
+    chosen_from.mkdir(parents=True)
+    (chosen_from / experts.CHOICE_FILE).write_text('{"chosen": "C/checkpoints/steps_000450560"}')
+    assert experts.main(["--list", "--chains", "down30", "--seed", "1", "--out", str(tmp_path)]) == 0
+    last = shlex.split(capsys.readouterr().out.splitlines()[-1])
+    assert last[last.index("--init-from") + 1] == "C/checkpoints/steps_000450560"
+
+
+@pytest.mark.slow
+def test_a_start_is_chosen_by_falls_once_and_kept(monkeypatch, tmp_path):
+    from exo2d.train import train
+
+    folder = tmp_path / "down"
+    preset = with_settings(get_preset("har-walk"), experts.stage_settings(experts.CHAINS["down30"][0], tmp_path))
+    train(preset, folder, steps=2 * 4096, seed=0, progress_bar=False, checkpoints=2)
+    chosen = experts.fewest_falls(folder, "stairs_down", episodes=2)
+    record = __import__("json").loads((folder / experts.CHOICE_FILE).read_text())
+    assert record["row"] == "stairs_down" and record["episodes"] == 2 and record["seed"] == 2000
+    assert list(record["falls"])[-1] == str(folder) and len(record["falls"]) >= 2  # the checkpoints, then it
+    assert chosen == record["chosen"] and all(0 <= n <= 2 for n in record["falls"].values())
+    falls = list(record["falls"].values())
+    assert record["falls"][chosen] == min(falls) and list(record["falls"]).index(chosen) == falls.index(min(falls))
+    import exo2d.compare
+
+    def measured_again(*args, **kwargs):
+        raise AssertionError("the kept choice was measured again")
+
+    monkeypatch.setattr(exo2d.compare, "_run", measured_again)
+    assert experts.fewest_falls(folder, "stairs_down", episodes=2) == chosen  # read back
+    with pytest.raises(AssertionError, match="measured again"):  # another question is measured
+        experts.fewest_falls(folder, "stairs_down", episodes=3)
+
+
 def test_the_tread_chain_is_the_up_chains_first_two_stages(tmp_path):
     up = experts.CHAINS["up"]
     assert tread.settings(0.02) == experts.stage_settings(up[0], tmp_path)
