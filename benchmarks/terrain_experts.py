@@ -33,9 +33,10 @@ stage; this script is that description as code, so that one command rebuilds the
   degrees, not 20 (the training reference's "A wider ankle"; ``--chains slope30,down30`` beside ``--chains
   up30``): ``slope30-1`` and ``-2``, 450k steps each from ``slope`` (``slope30-1`` walks the stairs experts in);
   ``up30``, 900k from ``up-9``; ``down30-1``, 1.8M from ``walk``, and ``down30-2``, 900k, in the stairs-down mode
-  sized to the ankle at 0.6 of the walk's cadence, then ``down30-3``, 900k walked in, from the checkpoint of
-  ``down30-2`` that fell least in 30 descents from rest (seeds 2000 on: ``stairs.py --checkpoints``, chosen once
-  and kept in ``down30-2/fewest_falls.json``).
+  sized to the ankle, then ``down30-3``, 900k walked in, from the checkpoint of ``down30-2`` that fell least in
+  30 descents from rest (seeds 2000 on: ``stairs.py --checkpoints``, chosen once and kept in
+  ``down30-2/fewest_falls.json``); ``down30-cadence`` (a variant, not kept): ``down30-1`` and ``-2`` with the
+  mode's clock at 0.6 of the walk's.
 
 Each stage trains into ``OUT/seedS/STAGE``. A stage already trained to its steps is skipped, one cut short
 (Ctrl-C, SIGTERM, a lost session) resumes, so the command can be run again until it prints its last stage.
@@ -131,10 +132,13 @@ DESCENT_FROM = "down-8/checkpoints/steps_000651264"
 BODY_30 = ("body.ankle_range_deg=[-50,30]",)
 """The body of the ``*30`` chains: the ankle dorsiflexes to 30 degrees (20 in ``BodyConfig``), so that a trailing
 leg standing on its tread can lower the body most of a 15 cm stair (``shaping.flat_foot_stance``)."""
-STAIRS_DOWN_30_GAIT = STAIRS_DOWN_GAIT + (("descent_knee_deg", 60.0), ("descent_ankle_deg", 28.0), ("cadence", 0.6))
-"""The stairs-down mode on that body: the one-tread step, a trailing knee bent 60 degrees with the ankle's 28 over
-the foot (12 cm lower, the hip over the flat foot), and the clock at 0.6 of the walk's: about 1.1 steps a second,
-where seeds 0 and 1 slowed to by themselves and seed 2, at the walk's cadence, took half-tread steps (37 % falls)."""
+STAIRS_DOWN_30_GAIT = STAIRS_DOWN_GAIT + (("descent_knee_deg", 60.0), ("descent_ankle_deg", 28.0))
+"""The stairs-down mode on that body: the one-tread step, and a trailing knee bent 60 degrees with the ankle's 28
+over the foot (12 cm lower, the hip over the flat foot). With the clock at 0.6 of the walk's as well (``cadence``,
+the ``down30-cadence`` variant), seed 2 fell in 10 % where it fell in 37 %, but seeds 0 and 1 in 83 % and 23 %
+where they fell in 3 % and 7 %."""
+STAIRS_DOWN_30_SLOW_GAIT = STAIRS_DOWN_30_GAIT + (("cadence", 0.6),)
+"""The ``down30-cadence`` variant's mode: the clock at 0.6 of the walk's cadence, about 1.1 steps a second."""
 SLOPE = ('activity.choices=["slope"]', "terrain.slope_range_deg=[-10,10]")
 WALKED_IN_30 = ("activity.run_up_policy={slope30}", "activity.mode_blend_s=0.2")
 """Walked in by ``slope30-1``, the slope expert on the same body (a run-up walker must have the env's body)."""
@@ -201,6 +205,12 @@ CHAINS: Dict[str, List[Stage]] = {
               + BODY_30, 9),
         Stage("down30-3", "down30-2", 900_000, _down(DOWN_CAPS_MPS[1], STAIRS_DOWN_30_GAIT) + adaptive(0.12, 0.18)
               + WALKED_IN_30 + NEAR_START + BODY_30, CHOOSING_CHECKPOINTS, choose="stairs_down"),
+    ],
+    "down30-cadence": [  # not in the default: down30-1 and -2 with the mode's clock at 0.6 of the walk's
+        Stage(f"down30-cadence-{i}", init, steps, _down(DOWN_CAPS_MPS[0], STAIRS_DOWN_30_SLOW_GAIT) + rise + BODY_30,
+              checkpoints)
+        for i, init, steps, rise, checkpoints in ((1, "walk", 1_800_000, adaptive(0.02, 0.16), None),
+                                                   (2, "down30-cadence-1", 900_000, adaptive(0.04, 0.16), 9))
     ],
 }
 CLIMBER = "up-5"

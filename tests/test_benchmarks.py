@@ -142,7 +142,10 @@ def test_the_30_degree_chains_train_on_that_body_in_the_mode_sized_to_it(tmp_pat
     assert _env_of(experts.CHAINS["down"][0], tmp_path).body.ankle_range_deg == (-50.0, 20.0)  # the body as it is
     for name in ("down30-1", "down30-2", "down30-3"):
         mode = dict(envs[name].activity.gait_changes_of("stairs_down"))
-        assert mode == {"hip_swing_deg": 10.0, "descent_knee_deg": 60.0, "descent_ankle_deg": 28.0, "cadence": 0.6}
+        assert mode == {"hip_swing_deg": 10.0, "descent_knee_deg": 60.0, "descent_ankle_deg": 28.0}
+    slow = [_env_of(s, tmp_path) for s in experts.CHAINS["down30-cadence"]]  # the variant: the same, a slower clock
+    assert [dict(e.activity.gait_changes_of("stairs_down")) for e in slow] == [{**mode, "cadence": 0.6}] * 2
+    assert slow[1] == dataclasses.replace(envs["down30-2"], activity=slow[1].activity)
     walked_in = [name for name, env in envs.items() if env.activity.run_up_policy is not None]
     assert walked_in == ["up30", "down30-3"]
     assert {envs[n].activity.run_up_policy for n in walked_in} == {str(tmp_path / "slope30-1")}
