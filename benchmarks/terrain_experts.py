@@ -31,8 +31,8 @@ stage; this script is that description as code, so that one command rebuilds the
   expert climbing 2-5 s before it takes over told "walk" (half the starts at rest);
 - ``slope30``, ``up30``, ``down30`` (not in the default): the experts on the body whose ankle dorsiflexes to 30
   degrees, not 20 (the training reference's "A wider ankle"; ``--chains slope30,down30`` beside ``--chains
-  up30``): ``slope30-1`` and ``-2``, 450k steps each from ``slope`` (``slope30-1`` walks the stairs experts in);
-  ``up30``, 900k from ``up-9``; ``down30-1``, 1.8M from ``walk``, and ``down30-2``, 900k, in the stairs-down mode
+  up30``): ``slope30-1`` and ``-2``, 450k steps each from ``slope`` (``slope30-1`` walks the stairs experts in),
+  and ``slope30-3``, 900k more; ``up30`` and ``up30-2``, 900k each from ``up-9``; ``down30-1``, 1.8M from ``walk``, and ``down30-2``, 900k, in the stairs-down mode
   sized to the ankle, then ``down30-3``, 900k walked in, from the checkpoint of ``down30-2`` that fell least in
   30 descents from rest (seeds 2000 on: ``stairs.py --checkpoints``, chosen once and kept in
   ``down30-2/fewest_falls.json``); ``down30-cadence`` (a variant, not kept): ``down30-1`` and ``-2`` with the
@@ -195,8 +195,11 @@ CHAINS: Dict[str, List[Stage]] = {
         for i, init in ((1, "slope"), (2, "landing-1"))
     ],
     "slope30": [Stage("slope30-1", "slope", 450_000, SLOPE + BODY_30),
-                Stage("slope30-2", "slope30-1", 450_000, SLOPE + BODY_30)],
+                Stage("slope30-2", "slope30-1", 450_000, SLOPE + BODY_30),
+                Stage("slope30-3", "slope30-2", 900_000, SLOPE + BODY_30)],
     "up30": [Stage("up30", "up-9", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN_30 + NEAR_START + BODY_30,
+                   CHOOSING_CHECKPOINTS),
+             Stage("up30-2", "up30", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN_30 + NEAR_START + BODY_30,
                    CHOOSING_CHECKPOINTS)],
     "down30": [
         Stage("down30-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0], STAIRS_DOWN_30_GAIT) + adaptive(0.02, 0.16)

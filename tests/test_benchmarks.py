@@ -135,8 +135,8 @@ def _env_of(stage, root):
 def test_the_30_degree_chains_train_on_that_body_in_the_mode_sized_to_it(tmp_path):
     stages = {s.name: s for chain in ("slope30", "up30", "down30") for s in experts.CHAINS[chain]}
     assert [(s.name, s.init) for s in stages.values()] == [
-        ("slope30-1", "slope"), ("slope30-2", "slope30-1"), ("up30", "up-9"), ("down30-1", "walk"),
-        ("down30-2", "down30-1"), ("down30-3", "down30-2")]
+        ("slope30-1", "slope"), ("slope30-2", "slope30-1"), ("slope30-3", "slope30-2"), ("up30", "up-9"),
+        ("up30-2", "up30"), ("down30-1", "walk"), ("down30-2", "down30-1"), ("down30-3", "down30-2")]
     envs = {name: _env_of(stage, tmp_path) for name, stage in stages.items()}
     assert all(env.body.ankle_range_deg == (-50.0, 30.0) for env in envs.values())
     assert _env_of(experts.CHAINS["down"][0], tmp_path).body.ankle_range_deg == (-50.0, 20.0)  # the body as it is
@@ -147,12 +147,12 @@ def test_the_30_degree_chains_train_on_that_body_in_the_mode_sized_to_it(tmp_pat
     assert [dict(e.activity.gait_changes_of("stairs_down")) for e in slow] == [{**mode, "cadence": 0.6}] * 2
     assert slow[1] == dataclasses.replace(envs["down30-2"], activity=slow[1].activity)
     walked_in = [name for name, env in envs.items() if env.activity.run_up_policy is not None]
-    assert walked_in == ["up30", "down30-3"]
+    assert walked_in == ["up30", "up30-2", "down30-3"]
     assert {envs[n].activity.run_up_policy for n in walked_in} == {str(tmp_path / "slope30-1")}
     assert experts.needs(stages["down30-3"]) == {"down30-2", "slope30-1"}
     assert envs["down30-3"].activity.emphasis_of("stairs_down").speed_cap_mps == 0.4
     assert envs["down30-3"].activity.terrain_lead_m == 0.4 and stages["down30-3"].choose == "stairs_down"
-    assert envs["slope30-2"].activity.choices == ("slope",) and envs["up30"].activity.choices == ("stairs_up",)
+    assert envs["slope30-3"].activity.choices == ("slope",) and envs["up30-2"].activity.choices == ("stairs_up",)
 
 
 def test_list_names_the_start_a_stage_chooses_and_then_the_choice(capsys, tmp_path):
