@@ -282,6 +282,8 @@ def _cmd_har_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+HAR_WALK_TERRAIN = {"stair_rise": "stair_rise_m", "stair_run": "stair_run_m", "slope": "slope_deg"}
+"""``exo2d har-walk``'s terrain options and the ``CompareConfig`` fields they set (checked there)."""
 SHIPPED_SCHEDULES = {"sample": "har_schedule.csv", "transition": "har_transition.csv"}
 """The IMU schedules shipped in exo2d/data (``exo2d.imu.make_schedule`` of DEFAULT_ and TRANSITION_SCHEDULE)."""
 
@@ -294,6 +296,14 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
 
     if args.gif:
         check_file(args.gif)
+    compared = None
+    if args.compared:  # the comparison's ground, checked before any work
+        from .compare import CompareConfig
+
+        compared = CompareConfig(**{field: getattr(args, option) for option, field in HAR_WALK_TERRAIN.items()
+                                    if getattr(args, option) is not None})
+    elif any(getattr(args, option) is not None for option in HAR_WALK_TERRAIN):
+        raise Exo2DError("--stair-rise, --stair-run and --slope go with --compared")
     # The CSV first, the models (and torch with them) after: a bad CSV is reported in a second, not after 10.
     schedule = args.schedule
     if schedule in SHIPPED_SCHEDULES:
@@ -315,7 +325,7 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
 
         stream = StreamConfig(hop_s=args.hop, votes=args.votes)
     result = har_walk(policy, recording, model, labels=args.labels, gif=args.gif, seed=args.seed, seconds=args.seconds,
-                      frame_every=args.frame_every, stream=stream)
+                      frame_every=args.frame_every, stream=stream, compared=compared)
     print(f"{args.policy} through {schedule}: {result.summary()}")
     shown = result.events
     if stream is not None:  # a label every hop: show where it changes
@@ -511,6 +521,15 @@ def build_parser() -> argparse.ArgumentParser:
                           help="stream: classify the latest window every HOP seconds (default 0: once per window step)")
     har_walk.add_argument("--votes", type=_positive_int, default=3, help="with --hop: majority of the last N labels")
     har_walk.add_argument("--seed", type=_seed, default=0)
+    har_walk.add_argument("--compared", action="store_true",
+                          help="lay the ground of exo2d compare (its stairs, slope and terrain lead; the 'transition' "
+                               "schedule is then its course) instead of the policy's own training terrain")
+    har_walk.add_argument("--stair-rise", type=float, metavar="M",
+                          help="with --compared: rise of each stair (default: exo2d compare's, 0.15)")
+    har_walk.add_argument("--stair-run", type=float, metavar="M",
+                          help="with --compared: tread of each stair (default: exo2d compare's, 0.30)")
+    har_walk.add_argument("--slope", type=float, metavar="DEG",
+                          help="with --compared: incline of the slope (default: exo2d compare's, 10)")
     har_walk.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     har_walk.set_defaults(func=_cmd_har_walk)
 

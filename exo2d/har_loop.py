@@ -205,20 +205,37 @@ class HarWalkResult:
                 f"{self.told_correct_fraction:.0%} of the time")
 
 
+def har_walk_config(policy: Any, seconds: float, compared: Any = None) -> Any:
+    """The env ``har_walk`` walks ``policy`` in: its own, for evaluation; with ``compared`` (an
+    ``exo2d.compare.CompareConfig``), the one ``exo2d compare``'s course gives it: that config's stairs, slope and
+    terrain lead, the policy's own gait modes."""
+    if compared is None:
+        return policy.env_config.for_evaluation()
+    from .compare import _evaluation_config, policy_controller
+
+    controller = policy_controller("policy", policy)
+    return _evaluation_config(controller.env_values, "walk", controller.told, seconds, compared)
+
+
 def har_walk(policy: Any, recording: Any, har_model: Any = None, labels: str = "har", gif: Any = None,
-             seed: int = 0, seconds: Optional[float] = None, frame_every: int = 2, stream: Any = None) -> HarWalkResult:
+             seed: int = 0, seconds: Optional[float] = None, frame_every: int = 2, stream: Any = None,
+             compared: Any = None) -> HarWalkResult:
     """Walk ``policy`` (a ``TrainedPolicy`` made with activities) through ``recording``'s schedule with HAR in the loop.
 
     ``stream`` (an ``exo2d.har_stream.StreamConfig``) streams the labels as in
     ``HARInTheLoop``. With ``gif``, draws every ``frame_every``-th step (terrain,
-    walker, true and told activity) and writes the GIF there.
+    walker, true and told activity) and writes the GIF there. The ground is the
+    policy's own training terrain, or with ``compared`` the comparison's
+    (``har_walk_config``): ``exo2d compare``'s course is then this walk through
+    its schedule.
     """
     from .env import Exo2DEnv
 
     length = seconds if seconds is not None else float(recording.times[-1] - recording.times[0])
     render_mode = "rgb_array" if gif is not None else None
-    env = HARInTheLoop(Exo2DEnv(render_mode=render_mode, config=policy.env_config.for_evaluation(),
-                                max_episode_seconds=max(length, 1.0 / 30.0)),
+    length = max(length, 1.0 / 30.0)
+    env = HARInTheLoop(Exo2DEnv(render_mode=render_mode, config=har_walk_config(policy, length, compared),
+                                max_episode_seconds=length),
                        recording, har_model, labels=labels, stream=stream)
     from .rollout import run_episode
 

@@ -624,6 +624,39 @@ def test_compare_takes_the_terrain_in_the_users_words_and_refuses_a_bad_one_befo
                                      "<= 0.3 m, got 0.5")
 
 
+def test_har_walk_on_the_compared_ground_is_the_compares_course_env():
+    from exo2d.compare import CompareConfig, _evaluation_config, policy_controller
+    from exo2d.har_loop import har_walk_config
+
+    policy = load_policy("har-walk")
+    own = har_walk_config(policy, 28.0)
+    assert own == policy.env_config.for_evaluation() and own.terrain.step_rise_m == 0.05  # its 5 cm stairs
+    building = CompareConfig(stair_rise_m=0.15, stair_run_m=0.3, slope_deg=10.0)
+    compared = har_walk_config(policy, 28.0, building)
+    controller = policy_controller("har-rl", policy)
+    assert compared == _evaluation_config(controller.env_values, "walk", True, 28.0, building)  # the course's env
+    assert (compared.terrain.step_rise_m, compared.terrain.step_run_m, compared.terrain.slope_deg) == (0.15, 0.3, 10)
+    assert compared.activity.gaits == policy.env_config.activity.gaits and compared.activity.in_observation
+    assert compared.activity.terrain_lead_m == building.terrain_lead_m
+
+
+def test_har_walk_takes_the_compared_ground_in_the_users_words_before_any_work():
+    result = run("har-walk", "--stair-rise", "0.1")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip() == "exo2d: error: --stair-rise, --stair-run and --slope go with --compared"
+    result = run("har-walk", "--compared", "--stair-run", "2")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip() == ("exo2d: error: the stair tread (--stair-run) must be a finite number > 0 m and "
+                                     "<= 1 m, got 2.0")
+
+
+@pytest.mark.slow
+def test_har_walk_walks_the_compared_course(tmp_path):
+    result = run("har-walk", "transition", "--compared", "--seconds", "2", "--seed", "1000")
+    assert result.returncode == 0, result.stderr
+    assert "through" in result.stdout and "har_transition.csv" in result.stdout
+
+
 @pytest.mark.slow
 def test_har_walk_draws_a_gif(tmp_path):
     from PIL import Image
