@@ -32,11 +32,13 @@ stage; this script is that description as code, so that one command rebuilds the
 - ``slope30``, ``up30``, ``down30`` (not in the default): the experts on the body whose ankle dorsiflexes to 30
   degrees, not 20 (the training reference's "A wider ankle"; ``--chains slope30,down30`` beside ``--chains
   up30``): ``slope30-1`` and ``-2``, 450k steps each from ``slope`` (``slope30-1`` walks the stairs experts in),
-  and ``slope30-3``, 900k more; ``up30`` and ``up30-2``, 900k each from ``up-9``; ``down30-1``, 1.8M from ``walk``, and ``down30-2``, 900k, in the stairs-down mode
-  sized to the ankle, then ``down30-3``, 900k walked in, from the checkpoint of ``down30-2`` that fell least in
-  30 descents from rest (seeds 2000 on: ``stairs.py --checkpoints``, chosen once and kept in
-  ``down30-2/fewest_falls.json``); ``down30-cadence`` (a variant, not kept): ``down30-1`` and ``-2`` with the
-  mode's clock at 0.6 of the walk's.
+  and ``slope30-3``, 900k more; ``up30`` and ``up30-2``, 900k each from ``up-9``; ``down30-1``, 1.8M from
+  ``walk``, and ``down30-2``, 900k, in the stairs-down mode sized to the ankle, then ``down30-3``, 900k walked in,
+  from the checkpoint of ``down30-2`` that fell least in 30 descents from rest (seeds 2000 on: ``stairs.py
+  --checkpoints``, chosen once and kept in ``down30-2/fewest_falls.json``); two variants, not kept:
+  ``down30-cadence``, ``down30-1`` and ``-2`` with the mode's clock at 0.6 of the walk's, and ``up30-scratch``,
+  the ``up`` chain itself learnt on that body from ``walk`` (walked in by ``slope30-1``), where ``up30``
+  fine-tunes the 20 degree ankle's ``up-9``.
 
 Each stage trains into ``OUT/seedS/STAGE``. A stage already trained to its steps is skipped, one cut short
 (Ctrl-C, SIGTERM, a lost session) resumes, so the command can be run again until it prints its last stage.
@@ -145,18 +147,29 @@ WALKED_IN_30 = ("activity.run_up_policy={slope30}", "activity.mode_blend_s=0.2")
 CHOOSING_SEED, CHOOSING_EPISODES = 2000, 30
 """Where a stage with ``Stage.choose`` finds its start: the episodes and first seed of the measurement."""
 
+UP_STAGES: List[Stage] = [
+    Stage("up-1", "walk", 1_800_000, UP + adaptive(0.02, 0.16)),
+    Stage("up-2", "up-1", 900_000, UP + adaptive(0.04, 0.16)),
+    Stage("up-3", "up-2", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
+    Stage("up-4", "up-3", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
+    Stage("up-5", "up-4", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + ("activity.run_up_share=0.5",)),
+    Stage("up-6", "up-5", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + COMPARE_START),
+    *[Stage(f"up-{i}", f"up-{i - 1}", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + NEAR_START,
+            CHOOSING_CHECKPOINTS) for i in (7, 8, 9)],
+]
+"""The stairs-up chain."""
+
+
+def _on_body_30(stage: Stage, old: str, new: str) -> Stage:
+    """``stage`` on the 30 degree ankle, renamed from ``old`` to ``new``, walked in by ``slope30-1``."""
+    settings = tuple("activity.run_up_policy={slope30}" if s == WALKED_IN[0] else s for s in stage.settings)
+    return Stage(stage.name.replace(old, new), stage.init.replace(old, new), stage.steps, settings + BODY_30,
+                 stage.checkpoints)
+
+
 CHAINS: Dict[str, List[Stage]] = {
     "slope": [Stage("slope", "walk", 900_000, SLOPE)],
-    "up": [
-        Stage("up-1", "walk", 1_800_000, UP + adaptive(0.02, 0.16)),
-        Stage("up-2", "up-1", 900_000, UP + adaptive(0.04, 0.16)),
-        Stage("up-3", "up-2", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
-        Stage("up-4", "up-3", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN),
-        Stage("up-5", "up-4", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + ("activity.run_up_share=0.5",)),
-        Stage("up-6", "up-5", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + COMPARE_START),
-        *[Stage(f"up-{i}", f"up-{i - 1}", 900_000, UP + adaptive(0.10, 0.18) + WALKED_IN + NEAR_START,
-                CHOOSING_CHECKPOINTS) for i in (7, 8, 9)],
-    ],
+    "up": UP_STAGES,
     "down": [
         Stage("down-1", "walk", 1_800_000, _down(DOWN_CAPS_MPS[0]) + adaptive(0.02, 0.16)),
         Stage("down-2", "down-1", 900_000, _down(DOWN_CAPS_MPS[0]) + adaptive(0.04, 0.16)),
@@ -209,6 +222,7 @@ CHAINS: Dict[str, List[Stage]] = {
         Stage("down30-3", "down30-2", 900_000, _down(DOWN_CAPS_MPS[1], STAIRS_DOWN_30_GAIT) + adaptive(0.12, 0.18)
               + WALKED_IN_30 + NEAR_START + BODY_30, CHOOSING_CHECKPOINTS, choose="stairs_down"),
     ],
+    "up30-scratch": [_on_body_30(stage, "up-", "up30-scratch-") for stage in UP_STAGES],  # not in the default
     "down30-cadence": [  # not in the default: down30-1 and -2 with the mode's clock at 0.6 of the walk's
         Stage(f"down30-cadence-{i}", init, steps, _down(DOWN_CAPS_MPS[0], STAIRS_DOWN_30_SLOW_GAIT) + rise + BODY_30,
               checkpoints)

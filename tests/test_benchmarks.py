@@ -155,6 +155,19 @@ def test_the_30_degree_chains_train_on_that_body_in_the_mode_sized_to_it(tmp_pat
     assert envs["slope30-3"].activity.choices == ("slope",) and envs["up30-2"].activity.choices == ("stairs_up",)
 
 
+def test_the_climb_learnt_on_the_wider_ankle_is_the_up_chain_on_that_body(tmp_path):
+    scratch, up = experts.CHAINS["up30-scratch"], experts.CHAINS["up"]
+    assert [s.name for s in scratch] == [f"up30-scratch-{i}" for i in range(1, 10)]
+    assert [s.init for s in scratch] == ["walk"] + [f"up30-scratch-{i}" for i in range(1, 9)]
+    for ours, theirs in zip(scratch, up):
+        env, old = _env_of(ours, tmp_path), _env_of(theirs, tmp_path)
+        assert env.body.ankle_range_deg == (-50.0, 30.0) and ours.steps == theirs.steps
+        walker = str(tmp_path / "slope30-1") if old.activity.run_up_policy else None
+        assert env.activity.run_up_policy == walker
+        assert env == dataclasses.replace(old, body=env.body, activity=dataclasses.replace(
+            old.activity, run_up_policy=walker))
+
+
 def test_list_names_the_start_a_stage_chooses_and_then_the_choice(capsys, tmp_path):
     assert experts.main(["--list", "--chains", "down30", "--seed", "1", "--out", str(tmp_path)]) == 0
     last = shlex.split(capsys.readouterr().out.splitlines()[-1])
