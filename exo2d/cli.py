@@ -523,7 +523,7 @@ def build_parser() -> argparse.ArgumentParser:
     har_walk.add_argument("--seed", type=_seed, default=0)
     har_walk.add_argument("--compared", action="store_true",
                           help="lay the ground of exo2d compare (its stairs, slope and terrain lead; the 'transition' "
-                               "schedule is then its course) instead of the policy's own training terrain")
+                               "schedule then walks its course) instead of the policy's own training terrain")
     har_walk.add_argument("--stair-rise", type=float, metavar="M",
                           help="with --compared: rise of each stair (default: exo2d compare's, 0.15)")
     har_walk.add_argument("--stair-run", type=float, metavar="M",
