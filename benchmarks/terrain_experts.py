@@ -265,12 +265,10 @@ def fewest_falls(folder: Path, row: str, episodes: int = CHOOSING_EPISODES, seed
     from exo2d.outputs import write_text
     from exo2d.policies import load_policy
 
-    kept = folder / CHOICE_FILE
     asked = {"row": row, "episodes": episodes, "seed": seed}
-    if kept.is_file():
-        record = json.loads(kept.read_text(encoding="utf-8"))
-        if {k: record.get(k) for k in asked} == asked:
-            return record["chosen"]
+    chosen = kept_choice(folder, row, episodes, seed)
+    if chosen is not None:
+        return chosen
     sys.path.insert(0, str(Path(__file__).parent))
     try:
         from stairs import _with_checkpoints  # the candidates stairs.py --checkpoints measures
@@ -284,8 +282,19 @@ def fewest_falls(folder: Path, row: str, episodes: int = CHOOSING_EPISODES, seed
                                for k in range(episodes))
         print(f"  {candidate}: {falls[candidate]} falls in {episodes} episodes of {row}", flush=True)
     chosen = min(falls, key=falls.get)  # the first of the fewest, in the order of steps
-    write_text(kept, json.dumps({**asked, "chosen": chosen, "falls": falls}, indent=1) + "\n")
+    write_text(folder / CHOICE_FILE, json.dumps({**asked, "chosen": chosen, "falls": falls}, indent=1) + "\n")
     return chosen
+
+
+def kept_choice(folder: Path, row: str, episodes: int = CHOOSING_EPISODES, seed: int = CHOOSING_SEED
+                ) -> Optional[str]:
+    """The choice ``fewest_falls`` made in ``folder`` for this row, episodes and seed; None: none made."""
+    kept = folder / CHOICE_FILE
+    if not kept.is_file():
+        return None
+    record = json.loads(kept.read_text(encoding="utf-8"))
+    same = all(record.get(k) == v for k, v in {"row": row, "episodes": episodes, "seed": seed}.items())
+    return record["chosen"] if same else None
 
 
 def start_of(stage: Stage, root: Path) -> str:
@@ -299,10 +308,8 @@ def planned_start(stage: Stage, root: Path) -> str:
     """``start_of`` for ``--list``: the choice where it was made, else a placeholder that names it."""
     if not stage.choose:
         return folder_of(root, stage.init)
-    kept = root / stage.init / CHOICE_FILE
-    if kept.is_file():
-        return json.loads(kept.read_text(encoding="utf-8"))["chosen"]
-    return f"{root / stage.init}/checkpoints/FEWEST_FALLS_{stage.choose.upper()}"
+    chosen = kept_choice(root / stage.init, stage.choose)
+    return chosen or f"{root / stage.init}/checkpoints/FEWEST_FALLS_{stage.choose.upper()}"
 
 
 def command(stage: Stage, root: Path, seed: int, start: Optional[str] = None) -> str:

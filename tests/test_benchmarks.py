@@ -174,7 +174,8 @@ def test_list_names_the_start_a_stage_chooses_and_then_the_choice(capsys, tmp_pa
     chosen_from = tmp_path / "seed1" / "down30-2"
     assert last[last.index("--init-from") + 1] == f"{chosen_from}/checkpoints/FEWEST_FALLS_STAIRS_DOWN"
     chosen_from.mkdir(parents=True)
-    (chosen_from / experts.CHOICE_FILE).write_text('{"chosen": "C/checkpoints/steps_000450560"}')
+    (chosen_from / experts.CHOICE_FILE).write_text('{"row": "stairs_down", "episodes": 30, "seed": 2000, '
+                                                    '"chosen": "C/checkpoints/steps_000450560"}')
     assert experts.main(["--list", "--chains", "down30", "--seed", "1", "--out", str(tmp_path)]) == 0
     last = shlex.split(capsys.readouterr().out.splitlines()[-1])
     assert last[last.index("--init-from") + 1] == "C/checkpoints/steps_000450560"
