@@ -155,7 +155,7 @@ def _cmd_distill(args: argparse.Namespace) -> int:
     except ValueError:
         raise Exo2DError(f"--rise-range: expected LOW,HIGH in m (e.g. 0.12,0.18), got {args.rise_range!r}") from None
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
-                           seed=args.seed)
+                           seed=args.seed, told=not args.no_label, blind_residual_range_rad=args.residual_range)
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
                            mode_blend_s=args.mode_blend, first_label_s=args.first_label)
     print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
@@ -422,7 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="train for a person this heavy (kg; the default is 65 kg): segment masses scale")
     train.set_defaults(func=_cmd_train)
 
-    distill = sub.add_parser("distill", help="one policy, told the label, from an expert policy per activity",
+    distill = sub.add_parser("distill", help="one policy, told the label (or not), from an expert policy per activity",
                              description="Fit one student policy to an expert per activity (exo2d.distill: DAgger) "
                                          "in an env of every activity, the stairs experts' modes and ranges of "
                                          "stairs and slopes; Ctrl-C writes the student so far.")
@@ -449,6 +449,11 @@ def build_parser() -> argparse.ArgumentParser:
     distill.add_argument("--first-label", type=_seconds_or_zero, default=0.0, metavar="SECONDS",
                          help="each episode starts told walk for SECONDS, as before a HAR model's first window "
                               "(default: 0)")
+    distill.add_argument("--no-label", action="store_true",
+                         help="a student not told the activity (compare's rl): no label in its observation, no "
+                              "gait mode; the same experts teach it")
+    distill.add_argument("--residual-range", type=_positive_float, metavar="RAD",
+                         help="with --no-label: the student's residual action range (rad; default: the env's)")
     distill.set_defaults(func=_cmd_distill)
 
     evaluate = sub.add_parser("evaluate", help="measure a policy's gait", description=trust)

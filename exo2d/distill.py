@@ -1,4 +1,4 @@
-"""Distillation: one policy, told the activity label, from an expert policy per activity.
+"""Distillation: one policy, told the activity label (or not), from an expert policy per activity.
 
 A policy trained on one terrain forgets the others (the training reference: a
 stairs-up specialist falls on flat ground within 3 s), and PPO on the whole mix
@@ -18,7 +18,16 @@ distillation, Rusu et al. 2016) with DAgger (Ross, Gordon, Bagnell 2011):
 
 An expert's actions mean the same in the student's env only if the body, the
 controller and the reference gait of its label are the same there: ``distill``
-refuses an expert that differs, naming the setting. The output is a training
+refuses an expert that differs, naming the setting.
+
+The same experts teach an ``rl`` student, one not told the label
+(``DistillConfig(told=False)``, ``blind_student_env``): its observation has no
+activity one-hot and its reference gait no mode, so nothing tells it the
+terrain but its own body. The experts still act by the env's label; each
+expert's action is turned into the one that asks the joints for the same
+targets from the gait without a mode (``Exo2DEnv.mode_offset``), within the
+student's ``blind_residual_range_rad``. The table of ``exo2d compare`` then
+shows what the label buys with everything else the same. The output is a training
 folder like ``exo2d train``'s (``policy.zip``, ``normalize.json``,
 ``preset.json``), which ``exo2d evaluate``, ``compare``, ``render`` and
 ``train --init-from`` read. Ctrl-C or SIGTERM stops after the current step and
@@ -31,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import math
 import shutil
 import time
 import zipfile
@@ -42,7 +52,7 @@ import numpy as np
 
 from . import interrupt
 from .activity import ACTIVITIES
-from .checks import Count, Number, Positive, validate
+from .checks import Count, Number, Positive, Switch, validate
 from .errors import Exo2DError
 from .outputs import check_folder, write_atomically, write_text
 
@@ -73,9 +83,19 @@ class DistillConfig:
     beyond that only the sign matters, and a mean of 3 would cost the fit as much as a wrong one."""
     seed: Annotated[int, Number(whole=True, ge=0)] = 0
     """Seeds the env's episodes and the fit's minibatches: the same seed, the same student."""
+    told: Switch = True
+    """The student is told the activity label (``har-rl``). False: an ``rl`` student, taught by the same experts
+    (``blind_student_env``): no label in its observation and no gait mode, so each expert's action is turned into
+    the one that asks for the same joint targets from the env's own gait."""
+    blind_residual_range_rad: Annotated[Optional[float], Number(gt=0, le=math.pi, optional=True, unit="rad")] = None
+    """An ``rl`` student's ``EnvConfig.residual_range_rad`` (None: the env's). The stairs modes move the knees up to
+    1.3 rad from the walk's reference, which offsets of the walk's 0.25 cannot reach."""
 
     def __post_init__(self) -> None:
         validate(self)
+        if self.told and self.blind_residual_range_rad is not None:
+            raise Exo2DError("DistillConfig.blind_residual_range_rad is the range of a student not told the label: "
+                             "it needs told=False")
 
 
 @dataclass
@@ -122,6 +142,88 @@ def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: 
                          f"{tuple(ours or ())!r} here")
 
 
+CLOCK_MODE_FIELDS = ("cadence", "clock_wait_mps")
+"""Gait-mode settings that change the clock, not the pose: a student not told the label cannot follow them."""
+
+
+def blind_student_env(env_config: Any, residual_range_rad: Optional[float] = None) -> Any:
+    """The env of a student not told the activity (an ``rl`` controller), from ``env_config``, the told one: no
+    activity one-hot, no gait modes (nothing the label selects), the label's "walk" at the start gone, and
+    ``residual_range_rad`` (None: the env's). Refuses what a mode does that it could not follow."""
+    activity = env_config.activity
+    for label, changes in activity.gaits:
+        clock = [name for name, _ in changes if name in CLOCK_MODE_FIELDS]
+        if clock:
+            raise Exo2DError(f"distill: the {label} mode (ActivityConfig.gaits) sets {clock[0]}, which changes the "
+                             "gait clock: a student not told the label cannot be taught it (only pose changes)")
+    if activity.gaits and env_config.servo_feedforward:
+        raise Exo2DError("distill: a student not told the label needs EnvConfig.servo_feedforward off: with it, a "
+                         "gait mode also changes the joints' feedforward speeds")
+    if env_config.action_mode != "residual" and activity.gaits:
+        raise Exo2DError(f"distill: gait modes with action_mode {env_config.action_mode!r}: a student not told the "
+                         "label is taught through residual actions only")
+    blind = dataclasses.replace(activity, in_observation=False, gaits=(), first_label_s=0.0)
+    return dataclasses.replace(env_config, activity=blind, residual_range_rad=(
+        env_config.residual_range_rad if residual_range_rad is None else residual_range_rad))
+
+
+def _blind_policy(start: Any, names: List[str], residual_range_rad: float) -> Tuple[Any, Any]:
+    """``start`` (a loaded, told policy) as a student of observation ``names`` (its own less the one-hot) and
+    actions of ``residual_range_rad``: the same network without the one-hot's inputs, its joint actions scaled so
+    that it asks for the targets it asked for under the walk's mode; and its observation statistics less the
+    one-hot's. It starts out acting as ``start`` told "walk"."""
+    import torch
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    from .model_files import ObservationNormalizer, RunningStatistics
+    from .train import ACTION_KEYS, FIRST_LAYERS
+
+    theirs = list(start.info["observation_names"])
+    keep = [theirs.index(name) for name in names]
+    dropped = [i for i, name in enumerate(theirs) if name not in names]
+    told_walk = np.array([[1.0 if theirs[i] == "activity_walk" else 0.0 for i in dropped]])
+    told_walk = start.normalizer.normalize_obs(_fill(told_walk, dropped, len(theirs)))[0, dropped]
+    old = start.model.policy
+    policy = ActorCriticPolicy(_box(len(names)), old.action_space, lambda _: 0.0,
+                               net_arch=list(start.info["ppo"]["net_arch"]),
+                               log_std_init=float(start.info["ppo"].get("log_std_init", 0.0)))
+    ratio = start.env_config.residual_range_rad / residual_range_rad
+    state, folded = {}, {}
+    for key, value in old.state_dict().items():
+        value = value.clone()
+        if key in FIRST_LAYERS:  # the label's inputs as the start saw them told "walk", in the layer's bias
+            folded[key.replace(".weight", ".bias")] = value[:, dropped] @ torch.as_tensor(told_walk,
+                                                                                           dtype=value.dtype)
+            value = value[:, keep]
+        elif key in ACTION_KEYS:  # the six joints' rows; a clock-rate action is not an offset
+            value[:6] = value[:6] + math.log(ratio) if key == "log_std" else value[:6] * ratio
+        state[key] = value
+    for key, extra in folded.items():
+        state[key] = state[key] + extra
+    policy.load_state_dict(state)
+    policy.set_training_mode(False)
+    rms = start.normalizer.obs_rms
+    normalizer = ObservationNormalizer(RunningStatistics(rms.mean[keep], rms.var[keep], rms.count),
+                                       start.normalizer.clip_obs, start.normalizer.epsilon,
+                                       start.normalizer.norm_obs, start.normalizer.ret_rms,
+                                       start.normalizer.clip_reward, start.normalizer.gamma,
+                                       start.normalizer.norm_reward)
+    return policy, normalizer
+
+
+def _fill(values: np.ndarray, columns: List[int], size: int) -> np.ndarray:
+    """A row of ``size`` observation entries, ``values`` in ``columns`` and the rest 0 (for normalising a part)."""
+    row = np.zeros((1, size), dtype=np.float32)
+    row[:, columns] = values
+    return row
+
+
+def _box(size: int) -> Any:
+    import gymnasium as gym
+
+    return gym.spaces.Box(-np.inf, np.inf, (size,), np.float32)
+
+
 def _mean_actions(policy: Any, observations: np.ndarray) -> np.ndarray:
     import torch
 
@@ -129,30 +231,50 @@ def _mean_actions(policy: Any, observations: np.ndarray) -> np.ndarray:
         return policy.get_distribution(torch.as_tensor(observations, dtype=torch.float32)).distribution.mean.numpy()
 
 
-def _write_student(folder: Path, start: Any, policy: Any, env_config: Any, record: Dict[str, Any]) -> None:
-    """The student's training folder: the start policy's zip with the student's weights, its statistics, and a
-    preset.json of the student's env with the distillation's record."""
+def _write_student(folder: Path, start: Any, policy: Any, normalizer: Any, env_config: Any,
+                   record: Dict[str, Any]) -> None:
+    """The student's training folder: the start policy's zip with the student's weights (and, for another
+    observation, its observation space), its statistics, and a preset.json of the student's env with the
+    distillation's record."""
     import torch
+    from stable_baselines3.common.save_util import data_to_json
 
+    from .env import observation_names
+    from .model_files import save_statistics
     from .policies import MODEL_FILE, NORMALIZE_FILE, PRESET_FILE
     from .presets import env_config_to_dict
 
     weights = io.BytesIO()
     torch.save(policy.state_dict(), weights)
     source = start.folder / MODEL_FILE
+    names = list(observation_names(env_config))
+
+    def entry(name: str, old: zipfile.ZipFile) -> bytes:
+        if name == "policy.pth":
+            return weights.getvalue()
+        if name == "data" and names != list(start.info["observation_names"]):  # JSON: its pickles stay unread
+            data = json.loads(old.read(name).decode("utf-8"))
+            data["observation_space"] = json.loads(data_to_json({"observation_space": _box(len(names))}))[
+                "observation_space"]
+            return json.dumps(data, indent=4).encode("utf-8")
+        return old.read(name)
 
     def write_zip(tmp: str) -> None:  # the zip's other entries are copied as bytes, never unpickled
         with zipfile.ZipFile(source) as old, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as new:
             for item in old.infolist():
                 if item.filename == "policy.optimizer.pth":
                     continue  # the start's optimiser state does not fit the student; fine-tuning starts afresh
-                new.writestr(item, weights.getvalue() if item.filename == "policy.pth" else old.read(item.filename))
+                new.writestr(item, entry(item.filename, old))
 
     write_atomically(folder / MODEL_FILE, write_zip)
-    write_atomically(folder / NORMALIZE_FILE, lambda tmp: shutil.copyfile(start.folder / NORMALIZE_FILE, tmp))
+    if normalizer is start.normalizer:
+        write_atomically(folder / NORMALIZE_FILE, lambda tmp: shutil.copyfile(start.folder / NORMALIZE_FILE, tmp))
+    else:
+        save_statistics(normalizer, folder / NORMALIZE_FILE)
     info = dict(start.info)
-    info.update(env=env_config_to_dict(env_config), distillation=record)
-    info["description"] = ("distilled from an expert per activity (" +
+    info.update(env=env_config_to_dict(env_config), observation_names=names, distillation=record)
+    told = "" if env_config.activity.one_hot else ", not told the activity,"
+    info["description"] = (f"distilled{told} from an expert per activity (" +
                            ", ".join(f"{k}: {v}" for k, v in record["experts"].items()) + ")")
     write_text(folder / PRESET_FILE, json.dumps(info, indent=2))
 
@@ -209,7 +331,7 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
     """
     import torch
 
-    from .env import Exo2DEnv
+    from .env import Exo2DEnv, observation_names
     from .policies import load_policy
 
     if not isinstance(config, DistillConfig):
@@ -227,21 +349,35 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
         check_expert(label, expert, env_config)
     if start_from is None:
         start_from = experts["walk"] if "walk" in experts else next(iter(experts.values()))
-    start = load_policy(start_from, env_config=env_config)  # a copy of its own: the student is fitted in place
+    # The student's own env: the told one, or for a student not told the label the same without it.
+    student_env = env_config if config.told else blind_student_env(env_config, config.blind_residual_range_rad)
+    seen_names = list(observation_names(student_env))
+    start = load_policy(start_from)  # a copy of its own: the student is fitted in place
     folder = check_folder(out)
     if (folder / "policy.zip").exists() and folder.resolve() != start.folder.resolve():
         raise Exo2DError(f"{folder} already holds a policy: choose another out, or go on from it "
                          f"with start_from={str(folder)!r}")
     if start.normalizer is None:
         raise Exo2DError(f"distill: {start.folder} has no observation statistics to start the student from")
-    student = start.model.policy
-    normalize = start.normalizer.normalize_obs
+    start_names = list(start.info["observation_names"])
+    if start_names == seen_names:  # a student of this env already (one to go on from)
+        start = load_policy(start_from, env_config=student_env)
+        student, normalizer = start.model.policy, start.normalizer
+    else:  # a told policy: for a student not told the label, without the label's inputs
+        start = load_policy(start_from, env_config=env_config)
+        student, normalizer = ((start.model.policy, start.normalizer) if config.told else
+                               _blind_policy(start, seen_names, student_env.residual_range_rad))
+    normalize = normalizer.normalize_obs
     actor = list(student.mlp_extractor.policy_net.parameters()) + list(student.action_net.parameters())
     optimizer = torch.optim.Adam(actor, lr=config.learning_rate)
     generator = torch.Generator().manual_seed(config.seed)
-    # The rollouts: the student's env without its training-only endings (speed line, flight limit), its
-    # terrain ranges kept, so the data covers the stairs and slopes it will meet.
-    rollout = dataclasses.replace(env_config.for_evaluation(), terrain=env_config.terrain)
+    # The rollouts: the told env (the experts act by its label) without its training-only endings (speed line,
+    # flight limit), its terrain ranges kept, so the data covers the stairs and slopes it will meet; with the
+    # student's own action range.
+    rollout = dataclasses.replace(env_config.for_evaluation(), terrain=env_config.terrain,
+                                  residual_range_rad=student_env.residual_range_rad)
+    shown = [list(observation_names(rollout)).index(name) for name in seen_names]  # what the student sees of it
+    scale = env_config.residual_range_rad / student_env.residual_range_rad  # an expert's joint offsets, rescaled
     env = Exo2DEnv(config=rollout)
     observations: List[np.ndarray] = []
     targets: List[np.ndarray] = []
@@ -256,10 +392,14 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
                 expert = loaded[info["activity_label"]]
                 target = _mean_actions(expert.model.policy, expert.normalizer.normalize_obs(
                     np.asarray(obs, dtype=np.float32))[None])[0]
-                seen = normalize(np.asarray(obs, dtype=np.float32))
+                seen = normalize(np.asarray(obs, dtype=np.float32)[shown])
+                shift = np.zeros_like(target)  # the student's action less the env's (the label's mode, rescaled)
+                if not config.told:  # the expert's joint targets, asked for from the gait without a mode
+                    shift[:6] = np.asarray(env.mode_offset()) / student_env.residual_range_rad
+                    target[:6] = np.clip(target[:6], -1.0, 1.0) * scale
                 observations.append(seen)
-                targets.append(np.clip(target, -config.target_clip, config.target_clip))
-                acting = target if iteration == 0 else _mean_actions(student, seen[None])[0]
+                targets.append(np.clip(target + shift, -config.target_clip, config.target_clip))
+                acting = target if iteration == 0 else np.clip(_mean_actions(student, seen[None])[0], -1, 1) - shift
                 obs, _, terminated, truncated, info = env.step(np.clip(acting, -1.0, 1.0))
                 if terminated or truncated:
                     episodes += 1
@@ -298,5 +438,5 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
     env.close()
     record = {"experts": {label: str(source) for label, source in experts.items()}, "start_from": str(start_from),
               "config": dataclasses.asdict(config), "iterations": log, "interrupted": stop.requested}
-    _write_student(folder, start, student, env_config, record)
+    _write_student(folder, start, student, normalizer, student_env, record)
     return DistillResult(folder=folder, iterations=log, interrupted=stop.requested)

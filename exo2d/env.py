@@ -531,7 +531,22 @@ class Exo2DEnv(gym.Env):
     def _reference_pose(self, time: float) -> Tuple[float, ...]:
         """The six reference joint angles at ``time`` (s): the current mode's, blended in from the last one's, and
         grown from standing over the episode's first ``GaitConfig.start_ramp_s``."""
-        pose = self._mode_pose(time)
+        return self._grown(self._mode_pose(time), time)
+
+    def mode_offset(self) -> Tuple[float, ...]:
+        """What the current label's gait mode adds to the reference pose of the coming step (rad, in the order of
+        the policy's action: with ``mirror_phase``, the mirrored one when the policy sees the mirrored body; blended
+        in as the actions see it): the env's reference less the one of its own gait without a mode.
+
+        A controller that is not told the label (``exo2d.distill``'s blind student) tracks the gait without a
+        mode, so an expert's residual action means its own offset plus this one."""
+        time = self._time + self._control_dt
+        own = self._grown(reference_pose(self._phase(time), self.config.gait), time)
+        offset = tuple(m - o for m, o in zip(self._reference_pose(time), own))
+        return offset[3:] + offset[:3] if self._mirrored else offset
+
+    def _grown(self, pose: Tuple[float, ...], time: float) -> Tuple[float, ...]:
+        """``pose`` grown from standing over the episode's first ``GaitConfig.start_ramp_s``."""
         ramp = self.config.gait.start_ramp_s
         if ramp > 0 and time < ramp:  # the episode's start: the reference grows from standing
             weight = max(time, 0.0) / ramp

@@ -5,6 +5,7 @@ import json
 import os
 import signal
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +176,78 @@ def test_a_walk_expert_trained_with_run_ups_gives_a_student_env_without_them(tmp
     assert student.activity.run_up_policy is None and student.activity.run_up_legs == ()
     evaluation = load_policy(str(walker)).env_config.for_evaluation().activity
     assert evaluation.run_up_policy is None and evaluation.run_up_legs == ()
+
+
+KEPT = Path(__file__).resolve().parents[1] / "benchmarks" / "experts" / "seed1"
+
+
+def test_a_student_not_told_the_label_learns_the_experts_joint_targets_from_the_gait_without_a_mode(tmp_path):
+    import zipfile
+
+    from stable_baselines3.common.save_util import json_to_data
+
+    from exo2d.compare import load_controllers
+    from exo2d.distill import blind_student_env, mixed_env
+    from exo2d.env import observation_names
+
+    experts = {"walk": str(KEPT / "slope"), "slope": str(KEPT / "slope"), "stairs_up": str(KEPT / "up-9"),
+               "stairs_down": str(KEPT / "down-8-602k")}  # kept experts; the climber's mode moves knees 1.3 rad
+    told = mixed_env(experts, mode_blend_s=0.2)
+    told = dataclasses.replace(told, activity=dataclasses.replace(told.activity, choices=("stairs_up",)))
+    config = DistillConfig(iterations=2, steps_per_iteration=600, epochs=40, batch_size=128, learning_rate=1e-3,
+                           seed=3, told=False, blind_residual_range_rad=1.5)
+    result = distill(experts, told, tmp_path / "rl", config=config)
+    assert [r["acting"] for r in result.iterations] == ["experts", "student"]
+    student = load_policy(tmp_path / "rl")
+    names = student.info["observation_names"]
+    assert not [name for name in names if name.startswith("activity_")]
+    assert len(names) == len(observation_names(told)) - 5  # the five activities' one-hot
+    assert student.env_config == blind_student_env(told, 1.5)
+    assert (student.env_config.activity.gaits, student.env_config.activity.one_hot) == ((), False)
+    assert student.env_config.residual_range_rad == 1.5
+    assert "not told the activity" in student.info["description"]
+    with zipfile.ZipFile(tmp_path / "rl" / "policy.zip") as archive:  # SB3's own record of the space fits it too
+        data = json_to_data(archive.read("data").decode("utf-8"))
+    assert data["observation_space"].shape == (len(names),) and data["num_timesteps"] == student.model.num_timesteps
+    # Held out: the climber climbing in the told env, at the student's range; what the student should ask for is
+    # the climber's joint targets from the gait without a mode.
+    rollout = dataclasses.replace(told.for_evaluation(), terrain=told.terrain, residual_range_rad=1.5)
+    climber = load_policy(experts["stairs_up"], env_config=told)
+    env = Exo2DEnv(config=rollout)
+    shown = [list(observation_names(rollout)).index(name) for name in names]
+    obs, _ = env.reset(seed=12345)
+    seen, wanted, offsets = [], [], []
+    for _ in range(200):
+        offset = np.asarray(env.mode_offset())
+        action = np.clip(_mean(climber, obs[None])[0], -1, 1)
+        seen.append(obs[shown])
+        wanted.append((action[:6] * 0.25 + offset) / 1.5)
+        offsets.append(offset / 1.5)
+        obs, _, terminated, truncated, _ = env.step(np.concatenate([action[:6] * 0.25 / 1.5, action[6:]]))
+        if terminated or truncated:
+            obs, _ = env.reset()
+    asked = np.clip(_mean(student, np.asarray(seen)), -1, 1)[:, :6]
+    error = float(np.mean((asked - np.asarray(wanted)) ** 2))
+    without_mode = float(np.mean(np.asarray(offsets) ** 2))  # a student that ignored the mode's offsets
+    assert error < 0.3 * without_mode, (error, without_mode)
+    # compare takes it as its rl, never as its har-rl
+    assert [c.name for c in load_controllers(rl_model=str(tmp_path / "rl"))] == ["pd", "rl", "har-rl"]
+    with pytest.raises(Exo2DError, match="trained with the activity"):
+        load_controllers(har_rl_model=str(tmp_path / "rl"))
+
+
+def test_a_student_not_told_the_label_is_refused_what_it_could_not_be_taught():
+    from exo2d.distill import blind_student_env
+
+    told = env_config_from_dict(load_policy(str(KEPT / "up-9")).info["env"])
+    clocked = dataclasses.replace(told, activity=dataclasses.replace(
+        told.activity, gaits=(("stairs_down", (("hip_swing_deg", 10.0), ("cadence", 0.6))),)))
+    with pytest.raises(Exo2DError, match="stairs_down mode .* sets cadence"):
+        blind_student_env(clocked)
+    with pytest.raises(Exo2DError, match="servo_feedforward"):
+        blind_student_env(dataclasses.replace(told, servo_feedforward=True))
+    with pytest.raises(Exo2DError, match="blind_residual_range_rad .* told=False"):
+        DistillConfig(blind_residual_range_rad=1.0)
+    with pytest.raises(Exo2DError, match="blind_residual_range_rad"):
+        DistillConfig(told=False, blind_residual_range_rad=-1.0)
+    assert blind_student_env(told).residual_range_rad == told.residual_range_rad

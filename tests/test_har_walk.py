@@ -967,3 +967,32 @@ def test_an_episode_can_start_told_walk_until_the_first_har_window_is_in():
     for _ in range(6):
         obs, _, _, _, info = env.step(np.zeros(6))
     assert env.label == "slope" and info["activity_label"] == "slope"
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_the_mode_offset_is_what_a_controller_without_the_mode_adds_to_move_the_joints_alike(mirror):
+    from exo2d.shaping import GaitConfig
+
+    def env_of(gaits, reach):
+        return Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="stairs_up", gaits=gaits, mode_blend_s=0.5),
+                                         gait=GaitConfig(clock_hz=0.9), action_mode="residual", alternate_legs=False,
+                                         switch_rule="clock", mirror_phase=mirror, servo_feedforward=False,
+                                         residual_range_rad=reach))
+
+    moded, plain = env_of(STAIR_MODE, 0.25), env_of((), 1.5)  # the mode's offsets need the wider range
+    moded.reset(seed=0)
+    plain.reset(seed=0)
+    assert plain.mode_offset() == (0.0,) * 6  # no mode, nothing to add
+    rng = np.random.default_rng(0)
+    offsets = []
+    for _ in range(30):  # through the mode's blend (0.5 s) and both halves of the stride
+        action = rng.uniform(-0.5, 0.5, 6)
+        offset = np.asarray(moded.mode_offset())
+        offsets.append(offset)
+        ended = moded.step(action)[2]
+        assert plain.step((action * 0.25 + offset) / 1.5)[2] == ended
+        np.testing.assert_allclose(plain.biped.state().joint_angles, moded.biped.state().joint_angles, atol=1e-9)
+        if ended:  # the same fall at the same step
+            break
+    assert np.abs(offsets[0]).max() < np.abs(offsets[-1]).max()  # blended in from the walking reference
+    assert np.abs(np.asarray(offsets)).max() > 0.3
