@@ -3,7 +3,7 @@
     python benchmarks/distill_terrains.py --walk RUN --stairs-up RUN --stairs-down RUN --slope RUN
         --out DIR [--iterations 6] [--steps 60000] [--epochs 20] [--seed 0]
         [--rise-range 0.12,0.18] [--slope-range 10] [--period 0] [--mode-blend S] [--first-label S]
-        [--episodes 30]
+        [--episodes 30] [--no-label --residual-range RAD]
 
 The student's env is ``exo2d.distill.mixed_env``: the walk expert's with every activity in the draw (one an
 episode, or with ``--period`` a new one every that many seconds), the stairs-up and stairs-down experts' gait
@@ -13,7 +13,9 @@ distillation's iterations and its wall time, then measures the student on each r
 ``exo2d compare`` (15 cm stairs of 30 cm tread, 10 degree slopes, flat ground), ``--episodes`` episodes of 10 s
 from env seed 1000 on, told the true activity, as ``benchmarks/stairs.py`` does, and on the transition course
 of ``exo2d compare`` (``--episodes`` episodes, the label streamed from the IMU as there). The training
-reference's distillation rows were made with it.
+reference's distillation rows were made with it. ``--no-label``: the student is not told the activity (the
+compare's ``rl``; ``DistillConfig.told``), its residual actions of ``--residual-range`` rad; on the rows it is
+told nothing, and on the course the label goes to no one.
 """
 
 from __future__ import annotations
@@ -49,11 +51,13 @@ def main() -> None:
     parser.add_argument("--first-label", type=float, default=0.0, help="each episode starts told walk for this "
                                                                         "long (s; ActivityConfig.first_label_s)")
     parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--no-label", action="store_true", help="a student not told the activity (compare's rl)")
+    parser.add_argument("--residual-range", type=float, help="with --no-label: its residual action range (rad)")
     args = parser.parse_args()
     experts = {"walk": args.walk, "stairs_up": args.stairs_up, "stairs_down": args.stairs_down, "slope": args.slope}
     rise = tuple(float(x) for x in args.rise_range.split(","))
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
-                           seed=args.seed)
+                           seed=args.seed, told=not args.no_label, blind_residual_range_rad=args.residual_range)
     started = time.perf_counter()
     env_config = mixed_env(experts, rise, slope_deg=args.slope_range, period_s=args.period,
                            mode_blend_s=args.mode_blend, first_label_s=args.first_label)

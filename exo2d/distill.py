@@ -379,6 +379,9 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
     shown = [list(observation_names(rollout)).index(name) for name in seen_names]  # what the student sees of it
     scale = env_config.residual_range_rad / student_env.residual_range_rad  # an expert's joint offsets, rescaled
     env = Exo2DEnv(config=rollout)
+    # The fit's error in the experts' units: a joint's error in rad over the experts' range, whatever the student's.
+    weights = torch.ones(len(env.action_space.low))
+    weights[:6] = 1.0 / scale ** 2
     observations: List[np.ndarray] = []
     targets: List[np.ndarray] = []
     log: List[Dict[str, float]] = []
@@ -420,7 +423,7 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
                 for begin in range(0, len(order), config.batch_size):
                     batch = order[begin:begin + config.batch_size]
                     predicted = student.get_distribution(data_x[batch]).distribution.mean
-                    loss = ((predicted - data_y[batch]) ** 2).mean()
+                    loss = (((predicted - data_y[batch]) ** 2) * weights).mean()
                     optimizer.zero_grad()
                     loss.backward()
                     optimizer.step()

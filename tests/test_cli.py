@@ -281,6 +281,17 @@ def test_distill_writes_a_student_and_refuses_bad_input_in_one_line(tmp_path):
     assert again.returncode == 2 and "already holds a policy" in again.stderr
     result = run("evaluate", str(out), "--seconds", "1")
     assert result.returncode == 0, result.stderr
+    blind = tmp_path / "rl"
+    result = run("distill", *experts, "--slope", "har-walk", "--out", str(blind), "--residual-range", "1.0")
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "told=False" in result.stderr
+    result = run("distill", *experts, "--slope", "har-walk", "--out", str(blind), "--iterations", "1", "--steps",
+                 "150", "--epochs", "1", "--no-label", "--residual-range", "1.0")
+    assert result.returncode == 0, result.stderr
+    info = json.loads((blind / "preset.json").read_text())
+    assert info["env"]["residual_range_rad"] == 1.0 and info["env"]["activity"]["in_observation"] is False
+    assert not [name for name in info["observation_names"] if name.startswith("activity_")]
+    result = run("compare", "--rl", str(blind), "--episodes", "1", "--seconds", "1", "--json")
+    assert result.returncode == 0, result.stderr
 
 
 def test_compare_refuses_a_hop_it_cannot_stream_in_one_line():
