@@ -380,6 +380,24 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_compare_ground(parser: argparse.ArgumentParser, when: str = "", defaults: bool = True) -> None:
+    """``--stair-rise``, ``--stair-run`` and ``--slope``: the ground of exo2d compare's rows, its defaults
+    ``CompareConfig``'s. ``when`` starts each help (the flag they go with); ``defaults=False`` leaves them None
+    (the caller's own ground unless given)."""
+    from .compare import CompareConfig  # light: no physics, no torch
+
+    ground = CompareConfig()
+    for flag, field, metavar, what in (("--stair-rise", "stair_rise_m", "M", "rise of each stair"),
+                                       ("--stair-run", "stair_run_m", "M", "tread of each stair"),
+                                       ("--slope", "slope_deg", "DEG", "incline of the slope")):
+        value = getattr(ground, field)
+        shown = f"{value:.2f}" if metavar == "M" else f"{value:g}"
+        if not defaults:
+            shown = f"exo2d compare's, {shown}"
+        parser.add_argument(flag, type=float, default=value if defaults else None, metavar=metavar,
+                            help=f"{when}{what} (default: {shown})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``exo2d`` command."""
     parser = argparse.ArgumentParser(
@@ -483,12 +501,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--on", choices=COMPARE_ROWS, metavar="ROW",
                         help=f"draw it on a row of exo2d compare: {', '.join(COMPARE_ROWS)} (default: the env it "
                              "was trained in)")
-    render.add_argument("--stair-rise", type=float, default=0.15, metavar="M",
-                        help="with --on: rise of each stair (default: 0.15)")
-    render.add_argument("--stair-run", type=float, default=0.30, metavar="M",
-                        help="with --on: tread of each stair (default: 0.30)")
-    render.add_argument("--slope", type=float, default=10.0, metavar="DEG",
-                        help="with --on: incline of the slope (default: 10)")
+    _add_compare_ground(render, "with --on: ")
     render.set_defaults(func=_cmd_render)
 
     plot = sub.add_parser("plot", help="draw a rollout's gait (against a normal band) or its reward terms",
@@ -529,12 +542,7 @@ def build_parser() -> argparse.ArgumentParser:
     har_walk.add_argument("--compared", action="store_true",
                           help="lay the ground of exo2d compare (its stairs, slope and terrain lead; the 'transition' "
                                "schedule then walks its course) instead of the policy's own training terrain")
-    har_walk.add_argument("--stair-rise", type=float, metavar="M",
-                          help="with --compared: rise of each stair (default: exo2d compare's, 0.15)")
-    har_walk.add_argument("--stair-run", type=float, metavar="M",
-                          help="with --compared: tread of each stair (default: exo2d compare's, 0.30)")
-    har_walk.add_argument("--slope", type=float, metavar="DEG",
-                          help="with --compared: incline of the slope (default: exo2d compare's, 10)")
+    _add_compare_ground(har_walk, "with --compared: ", defaults=False)
     har_walk.add_argument("--trust", action="store_true", help="allow an old pickled model file (it could run code)")
     har_walk.set_defaults(func=_cmd_har_walk)
 
@@ -549,11 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told "
                                                                                "policy (default: har-walk)")
     compare.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
-    compare.add_argument("--stair-rise", type=float, default=0.15, metavar="M", help="rise of "
-                                                                                     "each stair (default: 0.15)")
-    compare.add_argument("--stair-run", type=float, default=0.30, metavar="M", help="tread of "
-                                                                                    "each stair (default: 0.30)")
-    compare.add_argument("--slope", type=float, default=10.0, metavar="DEG", help="incline of the slopes (default: 10)")
+    _add_compare_ground(compare)
     compare.add_argument("--hop", type=_seconds_or_zero, default=0.0,
                          help="stream the HAR label: classify the latest window every HOP seconds (default 0: once "
                               "per window step, as the paper)")
