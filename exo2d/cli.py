@@ -282,8 +282,11 @@ def _cmd_har_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-HAR_WALK_TERRAIN = {"stair_rise": "stair_rise_m", "stair_run": "stair_run_m", "slope": "slope_deg"}
-"""``exo2d har-walk``'s terrain options and the ``CompareConfig`` fields they set (checked there)."""
+COMPARE_GROUND = {"stair_rise": ("stair_rise_m", "M", "rise of each stair"),
+                  "stair_run": ("stair_run_m", "M", "tread of each stair"),
+                  "slope": ("slope_deg", "DEG", "incline of the slope")}
+"""The options of exo2d compare's ground (``--stair-rise`` ...): the ``CompareConfig`` field each sets (checked
+there), its metavar and help."""
 SHIPPED_SCHEDULES = {"sample": "har_schedule.csv", "transition": "har_transition.csv"}
 """The IMU schedules shipped in exo2d/data (``exo2d.imu.make_schedule`` of DEFAULT_ and TRANSITION_SCHEDULE)."""
 
@@ -300,9 +303,9 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
     if args.compared:  # the comparison's ground, checked before any work
         from .compare import CompareConfig
 
-        compared = CompareConfig(**{field: getattr(args, option) for option, field in HAR_WALK_TERRAIN.items()
+        compared = CompareConfig(**{field: getattr(args, option) for option, (field, _, _) in COMPARE_GROUND.items()
                                     if getattr(args, option) is not None})
-    elif any(getattr(args, option) is not None for option in HAR_WALK_TERRAIN):
+    elif any(getattr(args, option) is not None for option in COMPARE_GROUND):
         raise Exo2DError("--stair-rise, --stair-run and --slope go with --compared")
     # The CSV first, the models (and torch with them) after: a bad CSV is reported in a second, not after 10.
     schedule = args.schedule
@@ -387,10 +390,8 @@ def _add_compare_ground(parser: argparse.ArgumentParser, when: str = "", default
     from .compare import CompareConfig  # light: no physics, no torch
 
     ground = CompareConfig()
-    for flag, field, metavar, what in (("--stair-rise", "stair_rise_m", "M", "rise of each stair"),
-                                       ("--stair-run", "stair_run_m", "M", "tread of each stair"),
-                                       ("--slope", "slope_deg", "DEG", "incline of the slope")):
-        value = getattr(ground, field)
+    for option, (field, metavar, what) in COMPARE_GROUND.items():
+        flag, value = "--" + option.replace("_", "-"), getattr(ground, field)
         shown = f"{value:.2f}" if metavar == "M" else f"{value:g}"
         if not defaults:
             shown = f"exo2d compare's, {shown}"
