@@ -51,6 +51,12 @@ class PPOConfig:
     """Initial log standard deviation of the Gaussian policy."""
     warm_start_std: NonNegative = 0.0
     """With a warm start (``--init-from``), every action's exploration std set to this; 0 keeps the source's."""
+    critic_warmup_steps: Annotated[int, Number(whole=True, ge=0)] = 0
+    """With a warm start: for this many env steps only the value network learns, the policy and its noise held
+    (a distilled student's critic never learnt its returns); 0: both learn from the first update."""
+    hold_obs_statistics: Switch = False
+    """With a warm start: keep the source's observation statistics instead of updating them (updated on new
+    ground, they change what the warm-started policy does before PPO has moved it)."""
     normalize_reward: Switch = True
     """VecNormalize the reward (without it nothing survived with gamma = 1)."""
     subprocess: Switch = False

@@ -35,6 +35,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
 from . import interrupt
@@ -147,6 +148,51 @@ def learning_curve(progress_csv: Path, out: Path, title: str = "") -> Path:
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return write_atomically(out, lambda tmp: fig.savefig(tmp, format="png"))
+
+
+class HeldStatistics(RunningMeanStd):
+    """Observation statistics that stay as they are (``PPOConfig.hold_obs_statistics``): VecNormalize's updates do
+    nothing."""
+
+    def update(self, arr: np.ndarray) -> None:
+        return None
+
+
+def hold_statistics(vec: VecNormalize) -> None:
+    """Keep ``vec``'s observation statistics from now on (``HeldStatistics``)."""
+    held = HeldStatistics(shape=vec.obs_rms.mean.shape)
+    held.mean, held.var, held.count = vec.obs_rms.mean.copy(), vec.obs_rms.var.copy(), vec.obs_rms.count
+    vec.obs_rms = held
+
+
+class CriticWarmup(BaseCallback):
+    """Holds the policy (its layers, action head and exploration noise) while the value network alone learns, until
+    ``steps`` env steps (``PPOConfig.critic_warmup_steps``): a warm-started policy whose critic never learnt its
+    returns (a distilled student) is otherwise moved by advantages that are noise."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+
+    def _policy_parameters(self) -> List[Any]:
+        policy = self.model.policy
+        return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+
+    def _hold(self, held: bool) -> None:
+        for parameter in self._policy_parameters():
+            parameter.requires_grad_(not held)  # Adam skips a parameter without a gradient
+
+    def _on_training_start(self) -> None:
+        self._hold(self.num_timesteps < self.steps)
+
+    def _on_rollout_end(self) -> None:  # the update on this rollout comes next: held if the rollout ends within it
+        self._hold(self.num_timesteps <= self.steps)
+
+    def _on_training_end(self) -> None:
+        self._hold(False)
+
+    def _on_step(self) -> bool:
+        return True
 
 
 class TrainingCallback(BaseCallback):
@@ -535,6 +581,8 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
                            std=ppo_config.warm_start_std or None)
             done_before = 0
             start_wall = 0.0
+        if preset_info["init_from"] and ppo_config.hold_obs_statistics:
+            hold_statistics(vec)
         _write_json(folder / PRESET_FILE, preset_info)
         n_checkpoints = checkpoints if checkpoints is not None else preset.checkpoints
         rollout = ppo_config.n_envs * ppo_config.n_steps
@@ -547,7 +595,9 @@ def train(preset: Union[str, Preset], out: Union[str, os.PathLike], steps: Optio
         try:
             # SIGTERM (a `kill`, a job's time limit) is handled as Ctrl-C is: save, then exit.
             with interrupt.stop_on_signal(callback.stop), _collector_spares_what_exists():
-                model.learn(total_timesteps=total - done_before, callback=callback, progress_bar=progress_bar,
+                callbacks = [callback, CriticWarmup(ppo_config.critic_warmup_steps)] if (
+                    preset_info["init_from"] and ppo_config.critic_warmup_steps) else callback
+                model.learn(total_timesteps=total - done_before, callback=callbacks, progress_bar=progress_bar,
                             reset_num_timesteps=not resume)
         except KeyboardInterrupt:
             interrupted = True

@@ -350,3 +350,46 @@ def test_stairs_draws_each_episodes_run_up_from_a_range():
     for bad in ("1.1:0.5", "0", "soon"):
         with pytest.raises(Exception, match="expected"):
             stairs._seconds_range(bad)
+
+
+blind = _script("blind_ppo")
+
+
+def test_the_blind_stage_is_ppo_on_the_blind_students_env_on_the_experts_stairs(tmp_path):
+    from exo2d.env import observation_names
+    from exo2d.run_up import load_lead
+
+    start = SEED0 / "rl-student"
+    preset = blind.start_preset(start, blind.stage_settings(start, list(blind.ROWS)))
+    env = preset.env_config()
+    assert not env.activity.in_observation and env.activity.gaits == ()  # blind: no one-hot, no gait modes
+    assert not any(name.startswith("activity_") for name in observation_names(env))
+    assert env.residual_range_rad == 1.5 and env.memory_steps == (1, 2, 4, 8, 16)
+    assert env.activity.choices == blind.ROWS and env.activity.run_up_share == 0.5
+    assert env.terrain.step_rise_range_m == (0.12, 0.18) and env.terrain.step_rise_increment_m is None
+    assert dict(env.activity.emphasis)["stairs_down"].speed_cap_mps == blind.DOWN_CAP_MPS
+    assert dict(env.activity.emphasis)["stairs_up"].speed_cap_mps is None
+    load_lead(env)  # the walker of the run-ups acts in this env (a told one could not: it reads the one-hot)
+    assert any("blind student" in change.what for change in preset.changes)  # recorded in its preset.json
+
+
+def test_blind_refuses_rows_it_does_not_train_and_a_start_that_is_no_training_folder(capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        blind.main(["--rows", "stairs_up,walk", "--list"])
+    assert "--rows" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        blind.main(["--from", str(tmp_path), "--list"])
+    assert "not a training folder" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_blind_stage_trains_from_the_blind_student_and_resumes(capsys, tmp_path):
+    from exo2d.policies import load_policy
+
+    args = ["--experts", str(KEPT), "--out", str(tmp_path), "--checkpoints", "1"]
+    assert blind.main([*args, "--steps", "4096"]) == 0
+    folder = tmp_path / "seed0" / "blind-1"
+    policy = load_policy(folder)
+    assert policy.steps == 4096 and not policy.env_config.activity.in_observation
+    assert blind.main([*args, "--steps", "8192"]) == 0  # run again with more: it resumes
+    assert load_policy(folder).steps == 8192

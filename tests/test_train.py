@@ -522,3 +522,44 @@ def test_training_freezes_the_garbage_collector_only_while_it_runs(tmp_path, mon
         assert gc.get_freeze_count() > 0  # still the caller's (its count falls only as frozen objects die)
     finally:
         gc.unfreeze()
+
+
+def test_critic_warmup_holds_the_policy_while_the_value_network_learns_then_lets_both_learn(tmp_path):
+    """PPOConfig.critic_warmup_steps: real PPO from the bundled walk; the policy is the source's to the bit through
+    the warm-up (its noise too), the critic is not, and after it the policy moves."""
+    import dataclasses
+
+    import torch
+
+    rollout = TINY.n_envs * TINY.n_steps
+    walk = get_preset("walk")
+    preset = dataclasses.replace(tiny("walk"), init_from="walk",
+                                 ppo=dataclasses.replace(TINY, critic_warmup_steps=2 * rollout))
+    folder = tmp_path / "warm"
+    train(preset, folder, steps=2 * rollout, seed=0, progress_bar=False, gif_seconds=1.0, checkpoints=1)
+    source, held = load_policy("walk").model.policy.state_dict(), load_policy(folder).model.policy.state_dict()
+    actor = [k for k in source if k.startswith(("mlp_extractor.policy_net", "action_net")) or k == "log_std"]
+    critic = [k for k in source if k.startswith(("mlp_extractor.value_net", "value_net"))]
+    assert actor and critic and walk.env == preset.env
+    assert all(torch.equal(source[k], held[k]) for k in actor)
+    assert not all(torch.equal(source[k], held[k]) for k in critic)
+    train(preset, folder, steps=3 * rollout, progress_bar=False, gif_seconds=1.0, resume=True, checkpoints=1)
+    moved = load_policy(folder).model.policy.state_dict()
+    assert not all(torch.equal(held[k], moved[k]) for k in actor)  # the warm-up is over: the policy learns too
+
+
+def test_held_observation_statistics_stay_the_sources_through_training_and_a_resume(tmp_path):
+    """PPOConfig.hold_obs_statistics: the saved statistics are the warm start's to the bit; without it they move."""
+    import dataclasses
+
+    rollout = TINY.n_envs * TINY.n_steps
+    source = load_policy("walk").normalizer.obs_rms
+    for hold in (True, False):
+        preset = dataclasses.replace(tiny("walk"), init_from="walk",
+                                     ppo=dataclasses.replace(TINY, hold_obs_statistics=hold))
+        folder = tmp_path / f"hold-{hold}"
+        train(preset, folder, steps=rollout, seed=0, progress_bar=False, gif_seconds=1.0, checkpoints=1)
+        train(preset, folder, steps=2 * rollout, progress_bar=False, gif_seconds=1.0, resume=True, checkpoints=1)
+        saved = load_policy(folder).normalizer.obs_rms
+        same = np.array_equal(saved.mean, source.mean) and np.array_equal(saved.var, source.var)
+        assert same == hold and (saved.count == source.count) == hold
