@@ -1,7 +1,8 @@
 """PPO blind on the stairs: the ``rl`` controller trained as the experts were, from the blind student.
 
     python benchmarks/blind_ppo.py --seed S [--experts benchmarks/experts] [--out runs/blind] [--steps 900000]
-        [--stage NAME] [--from FOLDER] [--rows stairs_up,stairs_down] [--std 0.02] [--critic-warmup 100000] [--list]
+        [--stage NAME] [--from FOLDER] [--lead FOLDER] [--rows stairs_up,stairs_down] [--std 0.02]
+        [--critic-warmup 100000] [--lr 5e-5] [--list]
 
 The stairs issue's part 2 asks for ``rl`` (the same training as ``har-rl``, without the label) beside it. The
 blind students (``seedS/rl-student``, ``exo2d distill --no-label``) imitate told experts: they cannot learn what
@@ -9,13 +10,16 @@ a walker does at a drop it is not told of, because every expert they copy was to
 "same training": PPO, on the blind student's own env (no one-hot, no gait modes, actions of 1.5 rad around the
 walk's reference, the experts' memory, ankle motor and clock), on the experts' stairs (12-18 cm, 30 cm treads),
 up and down drawn per episode, half the starts walked in for 0.5-1.0 s with the stairs laid 0.4 m ahead, as the
-experts' last stages (walked in by the seed's blind student: a told walker cannot read a blind env's observation); the descent's speed cap (0.4 m/s) is the down experts'.
+experts' last stages (walked in by the start itself, or ``--lead``: a told walker cannot read a blind env's
+observation); the descent's speed cap (0.4 m/s) is the down experts'.
 Siekmann et al. (RSS 2021) learnt blind stairs this way: PPO, a memory, proprioception only, stairs randomised.
 
 PPO starts from the student as it is: its exploration noise small (``--std``), its observation statistics held
 (``PPOConfig.hold_obs_statistics``: updated on the stairs, they changed the student before PPO moved it) and, for
 the first ``--critic-warmup`` steps, only its value network learning (``PPOConfig.critic_warmup_steps``: the
 student's critic never learnt its returns, and PPO moved by it undid the student within 50k steps).
+
+``--from EXPERTS/seedS/student`` does the same for the told student, on its own env (the one-hot and the modes).
 
 Each run trains ``OUT/seedS/STAGE`` from ``--from`` (default: the seed's ``rl-student``) and resumes when run
 again. Measure it as the compare does with ``benchmarks/stairs.py OUT/seedS/STAGE --rows stairs_up,stairs_down
@@ -40,16 +44,18 @@ DOWN_CAP_MPS = 0.4
 
 
 def stage_settings(lead: Path, rows: List[str]) -> List[str]:
-    """The ``--set`` settings of a blind stage, on top of the start's own env; ``lead`` walks the run-ups in."""
+    """The ``--set`` settings of a stage, on top of the start's own env; ``lead`` walks the run-ups in. The heights
+    are drawn, not the adaptive curriculum's: that starts at 12 cm, where the blind student trips at the first
+    riser in 9 of 10 episodes, so no env's stairs would ever rise."""
     return [f"activity.choices={json.dumps(rows)}", "activity.period_s=0",
             f"activity.run_up_policy={lead}", "activity.run_up_s=[0.5,1.0]",
             "activity.run_up_share=0.5", "activity.terrain_lead_m=0.4",
-            "terrain.step_rise_range_m=[0.12,0.18]", "terrain.step_rise_increment_m=null", "terrain.slope_range_deg=null"]
+            "terrain.step_rise_range_m=[0.12,0.18]", "terrain.step_rise_increment_m=null",
+            "terrain.slope_range_deg=null"]
 
 
 def start_preset(start: Path, settings: List[str]) -> Any:
-    """The ``har-walk`` preset on ``start``'s recorded env (the blind student's), its descent capped, and
-    ``settings``."""
+    """The ``har-walk`` preset on ``start``'s recorded env (a student's), its descent capped, and ``settings``."""
     from exo2d.presets import Change, get_preset, with_settings
 
     env: Dict[str, Any] = json.loads((start / "preset.json").read_text())["env"]
@@ -69,7 +75,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument("--experts", default="benchmarks/experts", help="the kept experts (EXPERTS/seedS/...)")
     parser.add_argument("--out", default="runs/blind", help="the stage goes to OUT/seedS/STAGE")
     parser.add_argument("--stage", default="blind-1")
-    parser.add_argument("--from", dest="start", help="start from this folder (default: EXPERTS/seedS/rl-student)")
+    parser.add_argument("--from", dest="start", help="start from this folder (default: EXPERTS/seedS/rl-student; "
+                                                     "EXPERTS/seedS/student is the told student, on its own env)")
+    parser.add_argument("--lead", help="the walker of the run-ups (default: the start itself)")
     parser.add_argument("--steps", type=int, default=900_000)
     parser.add_argument("--rows", default=",".join(ROWS), help=f"of {', '.join(ROWS)}, drawn per episode")
     parser.add_argument("--std", type=float, default=0.02,
@@ -78,6 +86,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument("--critic-warmup", type=int, default=100_000,
                         help="env steps in which only the value network learns (the student's critic never learnt "
                              "its returns; without it PPO undid the student within 50k steps)")
+    parser.add_argument("--lr", type=float, default=5e-5,
+                        help="Adam's step (the experts' 3e-4 undid the student in 100k steps, though no weight of "
+                             "its action layer moved by more than 0.007)")
     parser.add_argument("--checkpoints", type=int, default=9)
     parser.add_argument("--list", action="store_true", help="print the settings and train nothing")
     args = parser.parse_args(argv)
@@ -88,7 +99,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     start = Path(args.start) if args.start else seed_folder / "rl-student"
     if not (start / "preset.json").is_file():
         parser.error(f"--from: {start} is not a training folder (no preset.json)")
-    settings = stage_settings(seed_folder / "rl-student", rows)
+    settings = stage_settings(Path(args.lead) if args.lead else start, rows)
     print("settings: " + " ".join(f"--set {shlex.quote(s)}" for s in settings), flush=True)
     if args.list:
         return 0
@@ -98,7 +109,8 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     preset = with_ppo_settings(start_preset(start, settings), [f"warm_start_std={args.std}",
                                                                   f"critic_warmup_steps={args.critic_warmup}",
-                                                                  "hold_obs_statistics=true"])
+                                                                  "hold_obs_statistics=true",
+                                                                  f"learning_rate={args.lr}"])
     out = Path(args.out) / f"seed{args.seed}" / args.stage
     resume = (out / "policy.zip").is_file()
     started = time.perf_counter()

@@ -373,6 +373,14 @@ def test_the_blind_stage_is_ppo_on_the_blind_students_env_on_the_experts_stairs(
     assert any("blind student" in change.what for change in preset.changes)  # recorded in its preset.json
 
 
+def test_the_run_ups_are_walked_by_the_start_itself_unless_a_lead_is_named(capsys):
+    start = SEED0 / "student"
+    assert blind.main(["--from", str(start), "--list"]) == 0
+    assert f"activity.run_up_policy={start}" in capsys.readouterr().out
+    assert blind.main(["--from", str(start), "--lead", str(SEED0 / "slope"), "--list"]) == 0
+    assert f"activity.run_up_policy={SEED0 / 'slope'}" in capsys.readouterr().out
+
+
 def test_blind_refuses_rows_it_does_not_train_and_a_start_that_is_no_training_folder(capsys, tmp_path):
     with pytest.raises(SystemExit):
         blind.main(["--rows", "stairs_up,walk", "--list"])
