@@ -182,9 +182,6 @@ class CriticWarmup(BaseCallback):
         for parameter in self._policy_parameters():
             parameter.requires_grad_(not held)  # Adam skips a parameter without a gradient
 
-    def _on_training_start(self) -> None:
-        self._hold(self.num_timesteps < self.steps)
-
     def _on_rollout_end(self) -> None:  # the update on this rollout comes next: held if the rollout ends within it
         self._hold(self.num_timesteps <= self.steps)
 
