@@ -17,7 +17,7 @@ Siekmann et al. (RSS 2021) learnt blind stairs this way: PPO, a memory, proprioc
 PPO starts from the student as it is: its exploration noise small (``--std``), its observation statistics held
 (``PPOConfig.hold_obs_statistics``: updated on the stairs, they changed the student before PPO moved it) and, for
 the first ``--critic-warmup`` steps, only its value network learning (``PPOConfig.critic_warmup_steps``: the
-student's critic never learnt its returns, and PPO moved by it undid the student within 50k steps).
+student's critic never learnt its returns, and PPO moved by it undid the student within 100k steps).
 
 ``--from EXPERTS/seedS/student`` does the same for the told student, on its own env (the one-hot and the modes).
 
@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 ROWS = ("stairs_up", "stairs_down")
-"""The activities a blind stage trains on, drawn per episode."""
+"""The activities a stage trains on, drawn per episode."""
 DOWN_CAP_MPS = 0.4
 """The down experts' speed cap on stairs down (m/s)."""
 
@@ -64,8 +64,8 @@ def start_preset(start: Path, settings: List[str]) -> Any:
     env["activity"] = dict(env["activity"], emphasis=emphasis)
     base = get_preset("har-walk")
     preset = dataclasses.replace(base, env=env, changes=base.changes + (Change(
-        what=f"the env of the blind student {start} (no activity one-hot, no gait modes); stairs down capped at "
-             f"{DOWN_CAP_MPS} m/s", why="PPO blind on the stairs from the blind student (benchmarks/blind_ppo.py)"),))
+        what=f"the env recorded by the student {start} (its observation, modes and actions); stairs down capped at "
+             f"{DOWN_CAP_MPS} m/s", why="PPO on the stairs from a distilled student (benchmarks/blind_ppo.py)"),))
     return with_settings(preset, settings)
 
 
@@ -85,7 +85,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                              "at 0.05 every training episode fell and PPO learnt to fall sooner)")
     parser.add_argument("--critic-warmup", type=int, default=100_000,
                         help="env steps in which only the value network learns (the student's critic never learnt "
-                             "its returns; without it PPO undid the student within 50k steps)")
+                             "its returns; without it PPO undid the student within 100k steps)")
     parser.add_argument("--lr", type=float, default=5e-5,
                         help="Adam's step (the experts' 3e-4 undid the student in 100k steps, though no weight of "
                              "its action layer moved by more than 0.007)")

@@ -370,7 +370,7 @@ def test_the_blind_stage_is_ppo_on_the_blind_students_env_on_the_experts_stairs(
     assert dict(env.activity.emphasis)["stairs_down"].speed_cap_mps == blind.DOWN_CAP_MPS
     assert dict(env.activity.emphasis)["stairs_up"].speed_cap_mps is None
     load_lead(env)  # the walker of the run-ups acts in this env (a told one could not: it reads the one-hot)
-    assert any("blind student" in change.what for change in preset.changes)  # recorded in its preset.json
+    assert any(str(start) in change.what for change in preset.changes)  # recorded in its preset.json
 
 
 def test_the_run_ups_are_walked_by_the_start_itself_unless_a_lead_is_named(capsys):
