@@ -45,7 +45,7 @@ DOWN_CAP_MPS = 0.4
 
 def stage_settings(lead: Path, rows: List[str]) -> List[str]:
     """The ``--set`` settings of a stage, on top of the start's own env; ``lead`` walks the run-ups in. The heights
-    are drawn, not the adaptive curriculum's: that starts at 12 cm, where the blind student trips at the first
+    are drawn, not the adaptive curriculum's: that starts at 12 cm, where seed 0's blind student trips at the first
     riser in 9 of 10 episodes, so no env's stairs would ever rise."""
     return [f"activity.choices={json.dumps(rows)}", "activity.period_s=0",
             f"activity.run_up_policy={lead}", "activity.run_up_s=[0.5,1.0]",
