@@ -20,11 +20,11 @@ import sys
 
 import numpy as np
 
-from exo2d.compare import CompareConfig, _run, policy_controller
+from exo2d.compare import CompareConfig, _run, default_har_model, policy_controller
 from exo2d.errors import Exo2DError
 from exo2d.har import HARModel
 from exo2d.imu import schedule_recording
-from exo2d.policies import bundled_har_model, load_policy
+from exo2d.policies import har_model_path, load_policy
 
 
 def cell(controller, config: CompareConfig, har, labels: str) -> dict:
@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     parser.add_argument("--labels", default="truth,har", help="comma-separated, of truth, har (default: both)")
     parser.add_argument("--leads", default="0.3,1.5", help="comma-separated terrain leads (m; default 0.3,1.5)")
     parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--har", metavar="HAR_MODEL", help="HAR model file (default: the shipped SVM)")
+    parser.add_argument("--har", metavar="HAR_MODEL", help="HAR model file or shipped name (default: svm-stream, the 0.64 s SVM)")
     parser.add_argument("--hop", type=float, default=0.2, help="seconds between streamed labels (default 0.2)")
     parser.add_argument("--walk-s", type=float, default=8.0, help="seconds of walking before the change")
     parser.add_argument("--after-s", type=float, default=12.0, help="seconds of stairs up after it")
@@ -72,7 +72,7 @@ def main(argv=None) -> int:
                                  adaptation_schedule=(("walking", args.walk_s), ("stairs_up", args.after_s)))
                    for lead in leads]
         controller = policy_controller("har-rl", load_policy(args.model))
-        har = HARModel.load(args.har or bundled_har_model())
+        har = HARModel.load(har_model_path(args.har or default_har_model(configs[0])))
     except ValueError as exc:
         parser.error(f"--leads: expected numbers, got {args.leads!r} ({exc})")
     except Exo2DError as exc:

@@ -54,7 +54,7 @@ import numpy as np
 from exo2d.compare import (COMPARE_ACTIVITIES, CompareConfig, _episode_metrics, _evaluation_config, _run,
                            policy_controller)
 from exo2d.gait import gait_stats
-from exo2d.policies import load_policy
+from exo2d.policies import har_model_path, load_policy
 
 
 def main() -> None:
@@ -80,7 +80,7 @@ def main() -> None:
                         help="with --run-up: seconds after the handover before MODEL is told the row (default 0)")
     parser.add_argument("--handover", metavar="LEAD", help="the compare's start: LEAD acts while the streamed "
                                                              "label says walk, MODEL after (see above)")
-    parser.add_argument("--har", metavar="HAR_MODEL", help="with --handover: the HAR model that streams the label")
+    parser.add_argument("--har", metavar="HAR_MODEL", help="with --handover: the HAR model that streams the label (a file, or svm-stream)")
     parser.add_argument("--hop", type=float, default=0.2, help="with --handover: seconds between labels")
     parser.add_argument("--landings", action="store_true",
                         help="on stairs rows also print where on its tread each foot lands; going down, how often "
@@ -211,7 +211,7 @@ def _handed_over(controller, row, lead, har_path, hop_s, episodes, config):
         raise SystemExit(f"stairs.py: --handover needs a row the HAR model has a label for, not {row!r}")
     config = dataclasses.replace(config, hop_s=hop_s)
     env_config = _evaluation_config(controller.env_values, row, True, 10.0, config)
-    walker, expert, har = adapted_lead(lead, env_config), controller.policy, HARModel.load(har_path)
+    walker, expert, har = adapted_lead(lead, env_config), controller.policy, HARModel.load(har_model_path(har_path))
     told_walk = observation_names(env_config).index("activity_walk")
     switch = dataclasses.replace(controller, policy=lambda obs: walker(obs) if obs[told_walk] > 0.5 else expert(obs))
     return [_run(switch, row, 10.0, config.seed + k, config, row_recording(row, k, config, har), har, "har")[0]

@@ -295,7 +295,7 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
     from .har import HARModel
     from .har_loop import har_walk, load_schedule
     from .outputs import check_file
-    from .policies import bundled_har_model, load_policy
+    from .policies import har_model_path, load_policy
 
     if args.gif:
         check_file(args.gif)
@@ -314,14 +314,14 @@ def _cmd_har_walk(args: argparse.Namespace) -> int:
 
         schedule = Path(__file__).resolve().parent / "data" / SHIPPED_SCHEDULES[schedule]
     recording = load_schedule(schedule)  # at 50 Hz: the times of a file without a time column
-    har_path = args.har or bundled_har_model()
+    har_path = har_model_path(args.har or "svm")
     model = HARModel.load(har_path, trust=args.trust) if args.labels == "har" else None
     if model is not None and model.windows.rate_hz != 50.0:  # a model of another rate: those times at its rate
         recording = load_schedule(schedule, rate_hz=model.windows.rate_hz)
     policy = load_policy(args.policy, trust=args.trust)
     if not policy.env_config.activity.enabled:
         raise Exo2DError(f"{args.policy}: this policy was trained without activities; use one trained with "
-                         f"'--preset har-walk' or 'terrains' (bundled: har-walk, terrains)")
+                         f"'--preset har-walk' or 'terrains' (bundled: har-walk, terrains, stairs)")
     stream = None
     if args.hop:
         from .har_stream import StreamConfig
@@ -348,10 +348,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     import math
 
     from . import fast_path
-    from .compare import CompareConfig, compare, load_controllers, markdown_tables
+    from .compare import CompareConfig, compare, default_har_model, load_controllers, markdown_tables
     from .har import HARModel
     from .outputs import check_file, write_text
-    from .policies import bundled_har_model
+    from .policies import har_model_path
 
     if args.out:
         check_file(args.out)
@@ -364,7 +364,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                            stair_run_m=args.stair_run, slope_deg=args.slope, hop_s=args.hop or None,
                            votes=args.votes, terrain_lead_m=args.terrain_lead)
     controllers = load_controllers(args.rl, args.har_rl)
-    model = HARModel.load(args.har or bundled_har_model())
+    model = HARModel.load(har_model_path(args.har or default_har_model(config)))
     progress = None if args.json else (lambda line: print(line, file=sys.stderr))
     result = compare(controllers, config, har_model=model, progress=progress)
     tables = markdown_tables(result)
@@ -408,8 +408,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"exo2d {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    model_help = ("a training folder (or its policy.zip), a bundled policy (walk, case-report, har-walk, terrains), "
-                  "or random / zero")
+    model_help = ("a training folder (or its policy.zip), a bundled policy (walk, case-report, har-walk, terrains, "
+                  "stairs, stairs-blind), or random / zero")
     trust = ("Model files run no code when loaded; files saved by an older exo2d are pickles, which could, and "
              "load only with --trust.")
 
@@ -528,7 +528,8 @@ def build_parser() -> argparse.ArgumentParser:
                                "stairs down, walk)")
     har_walk.add_argument("--policy", default="har-walk", metavar="MODEL",
                           help="a policy trained with activities (default: the bundled har-walk)")
-    har_walk.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
+    har_walk.add_argument("--har", metavar="MODEL", help="HAR model file, or a shipped one: 'svm' (the default, "
+                                                          "2.56 s windows) or 'svm-stream' (0.64 s windows)")
     har_walk.add_argument("--labels", choices=("har", "truth", "none"), default="har",
                           help="what the policy is told: the HAR prediction, the true "
                                "activity, or nothing (default: har)")
@@ -554,14 +555,17 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--episodes", type=_positive_int, default=3, help="episodes per cell (default: 3)")
     compare.add_argument("--seconds", type=_positive_float, default=10.0, help="episode length (default: 10)")
     compare.add_argument("--seed", type=_seed, default=1000, help="seed of the first episode (default: 1000)")
-    compare.add_argument("--rl", default="terrains", metavar="MODEL", help="the label-free policy (default: terrains)")
-    compare.add_argument("--har-rl", default="har-walk", metavar="MODEL", help="the activity-told "
-                                                                               "policy (default: har-walk)")
-    compare.add_argument("--har", metavar="MODEL", help="HAR model file (default: the shipped SVM)")
+    compare.add_argument("--rl", default="stairs-blind", metavar="MODEL",
+                         help="the label-free policy (default: the bundled stairs-blind)")
+    compare.add_argument("--har-rl", default="stairs", metavar="MODEL",
+                         help="the activity-told policy (default: the bundled stairs)")
+    compare.add_argument("--har", metavar="MODEL", help="HAR model file, or a shipped one: 'svm' (2.56 s windows) or "
+                                                        "'svm-stream' (0.64 s; default: svm-stream, or svm with "
+                                                        "--hop 0)")
     _add_compare_ground(compare)
-    compare.add_argument("--hop", type=_seconds_or_zero, default=0.0,
-                         help="stream the HAR label: classify the latest window every HOP seconds (default 0: once "
-                              "per window step, as the paper)")
+    compare.add_argument("--hop", type=_seconds_or_zero, default=0.2,
+                         help="stream the HAR label: classify the latest window every HOP seconds (default: 0.2; 0: "
+                              "once per window step, as the paper)")
     compare.add_argument("--votes", type=_positive_int, default=3, help="with --hop: majority of the last N labels")
     compare.add_argument("--terrain-lead", type=float, default=0.3, metavar="M",
                          help="how far ahead of the front foot a change of activity lays its stairs or slope, in the "

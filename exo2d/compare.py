@@ -9,12 +9,15 @@ flight limit: those are training devices). Measured per episode, from the env's
 
 - ``pd``: ``exo2d.baseline.PDWalker``, whose stair mode (``PDConfig.modes``) the HAR label
   selects, as har-rl is told it (its feedback is the same on every terrain);
-- ``rl``: a policy trained on the terrains without the activity (default: bundled ``terrains``);
-- ``har-rl``: a policy trained with the activity one-hot (default: bundled ``har-walk``),
+- ``rl``: a policy trained on the terrains without the activity (default: the bundled
+  ``stairs-blind``, distilled from the same experts as ``stairs`` but not told the label);
+- ``har-rl``: a policy trained with the activity one-hot (default: the bundled ``stairs``),
   told what a HAR model recognises in a synthetic IMU recording of the activity,
-  streamed in step with the walk (``exo2d.har_loop``): until the first window is
-  complete (2.56 s) it is told "walk". The HAR data have no slope class, so on
-  the slope it is told the true activity.
+  streamed in step with the walk (``exo2d.har_loop``): by default the shipped
+  ``svm-stream`` model's 0.64 s window classified every 0.2 s (``hop_s``), and until
+  the first window is complete it is told "walk". With ``hop_s=None``, one label per
+  window step of the shipped ``svm`` (2.56 s windows), as the paper. The HAR data have
+  no slope class, so on the slope it is told the true activity.
 
 Adaptation time (paper 3.3): each controller walks ``adaptation_schedule`` (flat
 walking, then stairs up); it is the time from the change until the 1 s moving
@@ -96,10 +99,10 @@ class CompareConfig:
     """Band around the final stability margin that counts as settled (cm)."""
     final_s: Positive = 3.0
     """The final level is the mean over the last this many seconds (s)."""
-    hop_s: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="s")] = None
+    hop_s: Annotated[Optional[float], Number(gt=0, le=10, optional=True, unit="s")] = 0.2
     """Stream the HAR label: classify the latest window every this many seconds, the majority of the last ``votes``
-    (``exo2d.har_stream``; a 32-sample window then tells a change in about 0.7 s); None: one label per window
-    step, as the HAR paper (1.28 s apart with its 128-sample windows)."""
+    (``exo2d.har_stream``; the shipped ``svm-stream`` model's 32-sample window then tells a change in about
+    0.5 s); None: one label per window step, as the HAR paper (1.28 s apart with its 128-sample windows)."""
     votes: Annotated[int, Number(whole=True, ge=1, le=100)] = 3
     """With ``hop_s``: the label told is the majority of the last this many."""
 
@@ -185,7 +188,7 @@ def row_config(policy: Any, activity: str, seconds: float = 10.0, config: Compar
     return _evaluation_config(controller.env_values, activity, controller.told, seconds, config)
 
 
-def load_controllers(rl_model: str = "terrains", har_rl_model: str = "har-walk") -> List[Controller]:
+def load_controllers(rl_model: str = "stairs-blind", har_rl_model: str = "stairs") -> List[Controller]:
     """The PD baseline and the two trained policies (names of bundled policies, or training folders)."""
     from .baseline import PDConfig, PDWalker, pd_env_options
     from .env import observation_names
@@ -297,14 +300,19 @@ def adaptation_entry(controller: str, settle_times: Sequence[float], falls: int,
     }
 
 
-def _har_model_or_bundled(har_model: Any) -> Any:
-    """``har_model``, or the shipped SVM when it is None."""
+def default_har_model(config: CompareConfig = CompareConfig()) -> str:
+    """The shipped HAR model a comparison uses unless given one: ``svm-stream`` when it streams, else ``svm``."""
+    return "svm-stream" if config.stream is not None else "svm"
+
+
+def _har_model_or_bundled(har_model: Any, config: CompareConfig = CompareConfig()) -> Any:
+    """``har_model``, or the shipped SVM ``default_har_model`` names when it is None."""
     if har_model is not None:
         return har_model
     from .har import HARModel
     from .policies import bundled_har_model
 
-    return HARModel.load(bundled_har_model())
+    return HARModel.load(bundled_har_model(default_har_model(config)))
 
 
 def compare(controllers: Optional[List[Controller]] = None, config: CompareConfig = CompareConfig(),
@@ -314,7 +322,7 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
     from .imu import schedule_recording
 
     controllers = controllers if controllers is not None else load_controllers()
-    har_model = _har_model_or_bundled(har_model)
+    har_model = _har_model_or_bundled(har_model, config)
     adaptation: Dict[str, Dict[str, Any]] = {}
     change_s = config.adaptation_schedule[0][1]
     schedule_s = sum(s for _, s in config.adaptation_schedule)
@@ -388,7 +396,7 @@ def run_course(controller: Controller, config: CompareConfig = CompareConfig(), 
     from .imu import schedule_recording
 
     # Only a labelled controller is told the HAR label: for the others no window needs classifying.
-    har_model = _har_model_or_bundled(har_model) if controller.labelled else None
+    har_model = _har_model_or_bundled(har_model, config) if controller.labelled else None
     ends = np.cumsum([seconds for _, seconds in config.course])
     falls_by_section = [0] * len(config.course)
     distances, fell = [], 0

@@ -21,8 +21,17 @@ from .env import EnvConfig, Exo2DEnv, action_size, observation_names
 from .errors import Exo2DError
 from .presets import env_config_from_dict
 
-BUNDLED = ("walk", "case-report", "har-walk", "terrains")
+TRAINED = ("walk", "case-report", "har-walk", "terrains")
+"""Bundled policies that are a preset's training: ``exo2d train --preset NAME --seed 0``."""
+STUDENTS = ("stairs", "stairs-blind")
+"""Bundled policies distilled from an expert per activity (``exo2d distill``, the training reference's stairs work):
+``stairs`` is told the activity (exo2d compare's ``har-rl``), ``stairs-blind`` is not (its ``rl``)."""
+BUNDLED = TRAINED + STUDENTS
 """Policies shipped with exo2d, by name."""
+HAR_MODELS = {"svm": "har_model.skops", "svm-stream": "har_model_stream.skops"}
+"""HAR models shipped with exo2d, by name: RBF SVMs trained on the shipped sample ('exo2d har train sample --split
+subject'), ``svm`` on the paper's 2.56 s windows (128 samples), ``svm-stream`` on 0.64 s ones (``--window 32``), the
+one exo2d compare streams a label from every 0.2 s."""
 
 MODEL_FILE = "policy.zip"
 NORMALIZE_FILE = "normalize.json"
@@ -36,9 +45,17 @@ def bundled_dir(name: str) -> Path:
     return Path(__file__).resolve().parent / "data" / "policies" / name.replace("-", "_")
 
 
-def bundled_har_model() -> Path:
-    """The shipped HAR model: an RBF SVM trained on the shipped sample ('exo2d har train sample --split subject')."""
-    return Path(__file__).resolve().parent / "data" / "har_model.skops"
+def bundled_har_model(name: str = "svm") -> Path:
+    """The shipped HAR model ``name`` (``HAR_MODELS``): by default the RBF SVM trained on the shipped sample
+    ('exo2d har train sample --split subject')."""
+    if name not in HAR_MODELS:
+        raise Exo2DError(f"{name!r}: no such shipped HAR model ({', '.join(HAR_MODELS)})")
+    return Path(__file__).resolve().parent / "data" / HAR_MODELS[name]
+
+
+def har_model_path(model: Union[str, Path]) -> Path:
+    """The HAR model file for ``model``: a shipped model's name (``HAR_MODELS``) or a file."""
+    return bundled_har_model(str(model)) if str(model) in HAR_MODELS else Path(model)
 
 
 def resolve(model: Union[str, Path]) -> Path:

@@ -399,11 +399,11 @@ def bundled_stand_in(preset: Preset, seed: Optional[int] = None, body: Optional[
     ``quick`` is ``walk``'s training stopped sooner, so the bundled ``walk``
     stands in for it too.
     """
-    from .policies import BUNDLED, bundled_dir
+    from .policies import TRAINED, bundled_dir
 
     if body is not None or (init_from is not None and init_from != preset.init_from):
         return None
-    for name in BUNDLED:
+    for name in TRAINED:
         folder = bundled_dir(name)
         if not (folder / PRESET_FILE).is_file():
             continue

@@ -339,8 +339,8 @@ def test_adaptation_prints_each_lead_and_label_source(capsys):
     assert "told the HAR label: falls " in cells[1] and "/1;" in cells[1]
     with pytest.raises(SystemExit):
         adaptation.main(["har-walk", "--labels", "psychic"])
-    # a schedule shorter than the HAR model's window: one line, no traceback
-    assert adaptation.main(["har-walk", "--episodes", "1", "--walk-s", "1", "--after-s", "1"]) == 2
+    # a schedule shorter than the HAR model's window (the paper's 2.56 s SVM, by its shipped name): one line
+    assert adaptation.main(["har-walk", "--har", "svm", "--episodes", "1", "--walk-s", "1", "--after-s", "1"]) == 2
     assert "the HAR model's window needs 128" in capsys.readouterr().err
 
 

@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 from exo2d import gait
-from exo2d.policies import BUNDLED, bundled_dir, load_policy
+from exo2d.policies import BUNDLED, STUDENTS, bundled_dir, load_policy
 
 pytestmark = pytest.mark.slow  # 5 episodes of 20 s per bundled policy
 
@@ -19,7 +19,11 @@ def test_bundled_policy_is_small_and_loads(name):
     assert sum(p.stat().st_size for p in folder.iterdir()) < 1_000_000
     policy = load_policy(name)
     record = json.loads((folder / "evaluation.json").read_text())
-    assert record["command"].startswith(f"exo2d train --preset {policy.info['preset']}")
+    if name in STUDENTS:  # a distillation: its command names the experts it learnt from
+        assert record["command"].startswith("exo2d distill ") and "distillation" in policy.info
+        assert policy.env_config.activity.one_hot == (name == "stairs")
+    else:
+        assert record["command"].startswith(f"exo2d train --preset {policy.info['preset']}")
     assert policy.steps == record["steps"]
 
 

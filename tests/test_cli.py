@@ -65,7 +65,7 @@ def test_unknown_policy_is_a_one_line_error(tmp_path):
     result = run("render", "dance", "--out", str(tmp_path / "x.gif"))
     assert result.returncode == 2
     assert result.stderr.strip() == ("exo2d: error: unknown policy 'dance': expected a training folder, "
-                                     "a bundled policy (walk, case-report, har-walk, terrains), random or zero")
+                                     "a bundled policy (walk, case-report, har-walk, terrains, stairs, stairs-blind), random or zero")
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "x.gif").exists()
 
@@ -259,7 +259,7 @@ def test_render_on_a_comparison_row_draws_a_trained_policy_there(tmp_path):
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert result.stderr.strip().splitlines() == [
         "exo2d: error: --on needs a trained policy (a training folder or one of walk, case-report, har-walk, "
-        "terrains), got 'zero'"]
+        "terrains, stairs, stairs-blind), got 'zero'"]
     assert not (tmp_path / "x.gif").exists()
 
 

@@ -559,16 +559,22 @@ def test_the_course_counts_each_fall_in_the_section_it_came_in():
 
 
 def test_compare_can_stream_the_har_label_every_hop():
-    """Real physics and the shipped SVM: a label every window step (1.28 s), or streamed every 0.2 s."""
+    """Real physics and the shipped SVMs: by default the 0.64 s svm-stream model streamed every 0.2 s; with no hop,
+    as the paper, the 2.56 s svm model's label every window step (1.28 s)."""
     from dataclasses import asdict
 
-    from exo2d.compare import CompareConfig, _har_model_or_bundled, _run, load_controllers, markdown_tables
+    from exo2d.compare import CompareConfig, _har_model_or_bundled, _run, default_har_model, load_controllers, \
+        markdown_tables
     from exo2d.imu import schedule_recording
 
-    pd, model = load_controllers()[0], _har_model_or_bundled(None)
+    assert CompareConfig().hop_s == 0.2 and default_har_model() == "svm-stream"
+    assert default_har_model(CompareConfig(hop_s=None)) == "svm"
+    pd = load_controllers()[0]
     gaps = {}
-    for hop in (None, 0.2):
-        config = CompareConfig(hop_s=hop, votes=1)
+    for hop, window in ((None, 128), (0.2, 32)):
+        config = CompareConfig(hop_s=hop)  # streamed: the majority of the last 3 labels
+        model = _har_model_or_bundled(None, config)
+        assert model.windows.window == window
         recording = schedule_recording((("walking", 8.0),), subject=7, seed=1000)
         infos, events = _run(pd, "walk", 5.0, 1000, config, recording, model, labels="har")
         times = np.array([event.time_s for event in events])
@@ -576,7 +582,7 @@ def test_compare_can_stream_the_har_label_every_hop():
         gaps[hop] = np.diff(times)
         assert {i["told_activity"] for i in infos[-10:]} == {"walk"}
     assert gaps[None] == pytest.approx(1.28, abs=0.04) and gaps[0.2] == pytest.approx(0.2, abs=0.04)
-    assert CompareConfig(hop_s=0.2, votes=3).stream.votes == 3 and CompareConfig().stream is None
+    assert CompareConfig(hop_s=0.2, votes=3).stream.votes == 3 and CompareConfig(hop_s=None).stream is None
     text = markdown_tables({"rows": [], "adaptation": [], "config": asdict(CompareConfig(hop_s=0.2))})
     assert "The HAR label streamed: the latest window classified every 0.2 s, the majority of the last 3" in text
     with pytest.raises(Exo2DError, match=r"the hop \(--hop\) must be"):

@@ -38,9 +38,10 @@ def test_the_wheel_installs_and_runs_the_demo_with_its_bundled_data(tmp_path):
     assert demo.returncode == 0, demo.stderr
     assert demo.stdout.splitlines()[0].startswith(str(site))  # the installed wheel, not this repository
     assert (tmp_path / "demo.gif").stat().st_size > 10_000
-    code = ("from exo2d import har; from exo2d.policies import bundled_har_model; "
+    code = ("from exo2d import har; from exo2d.policies import BUNDLED, HAR_MODELS, bundled_har_model, load_policy; "
+            "[load_policy(name) for name in BUNDLED]; [har.HARModel.load(bundled_har_model(n)) for n in HAR_MODELS]; "
             "model = har.HARModel.load(bundled_har_model()); "
             "print(len(har.load_recordings(['sample'], rate_hz=model.windows.rate_hz)))")
     data = subprocess.run([str(python), "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert data.returncode == 0, data.stderr
-    assert int(data.stdout) > 0  # the HAR model and the sample recordings came with the wheel
+    assert int(data.stdout) > 0  # every bundled policy, the HAR models and the sample recordings came with the wheel
