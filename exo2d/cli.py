@@ -364,9 +364,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                            stair_run_m=args.stair_run, slope_deg=args.slope, hop_s=args.hop or None,
                            votes=args.votes, terrain_lead_m=args.terrain_lead)
     controllers = load_controllers(args.rl, args.har_rl)
-    model = HARModel.load(har_model_path(args.har or default_har_model(config)))
+    har = args.har or default_har_model(config)
+    model = HARModel.load(har_model_path(har))
     progress = None if args.json else (lambda line: print(line, file=sys.stderr))
     result = compare(controllers, config, har_model=model, progress=progress)
+    result["models"] = {"rl": str(args.rl), "har-rl": str(args.har_rl), "har": str(har)}
     tables = markdown_tables(result)
     if args.out:
         write_text(args.out, tables + "\n")
@@ -377,7 +379,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(json.dumps({"rows": [{k: clean(v) for k, v in r.items()} for r in result["rows"]],
                           "adaptation": [{k: clean(v) for k, v in a.items()} for a in result["adaptation"]],
                           "course": [{k: clean(v) for k, v in c.items()} for c in result["course"]],
-                          "config": result["config"]}, indent=2))
+                          "config": result["config"], "models": result["models"]}, indent=2))
     else:
         print(tables)
     return 0

@@ -469,4 +469,7 @@ def markdown_tables(result: Dict[str, Any]) -> str:
     if c.get("hop_s"):
         lines[-1] += (f" The HAR label streamed: the latest window classified every {c['hop_s']:g} s, the majority "
                       f"of the last {c['votes']} told.")
+    if "models" in result:  # what `exo2d compare` loaded: names of bundled models, or files
+        m = result["models"]
+        lines[-1] += f" Policies: rl `{m['rl']}`, har-rl `{m['har-rl']}`; HAR model `{m['har']}`."
     return "\n".join(lines)

@@ -500,3 +500,19 @@ def test_training_on_one_activity_says_so(tmp_path):
     for classifier in har.CLASSIFIERS:
         with pytest.raises(Exo2DError, match="at least two activities.*only 'walking'"):
             har.train_model(windows, classifier, config=FAST)
+
+
+@pytest.mark.slow  # an SVM fitted on every 0.64 s window of the sample: about 10 s
+@pytest.mark.parametrize("name, window", [("svm", 128), ("svm-stream", 32)])
+def test_each_shipped_har_model_is_its_recorded_training(name, window):
+    """The shipped models are `exo2d har train sample --split subject` (with `--window 32` for svm-stream): refitting
+    on the shipped sample gives the same labels on every window."""
+    from exo2d.policies import bundled_har_model
+
+    shipped = har.HARModel.load(bundled_har_model(name))
+    assert shipped.windows == har.WindowConfig(50.0, window, 0.5)
+    windows = har.segment(har.load_recordings(["sample"], rate_hz=50.0), shipped.windows)
+    refitted = har.train_model(windows, "svm", "subject", seed=0)
+    assert np.array_equal(refitted.predict_windows(windows.data), shipped.predict_windows(windows.data))
+    with pytest.raises(Exo2DError, match="'svm-fast': no such shipped HAR model"):
+        bundled_har_model("svm-fast")

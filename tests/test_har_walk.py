@@ -526,6 +526,7 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
         (c, a) for c in ("pd", "rl", "har-rl") for a in ("walk", "stairs_up", "stairs_down", "slope", "slope_down")}
     config = data["config"]
     assert (config["stair_rise_m"], config["stair_run_m"], config["slope_deg"]) == (0.15, 0.30, 10.0)
+    assert config["hop_s"] == 0.2 and data["models"] == {"rl": "stairs-blind", "har-rl": "stairs", "har": "svm-stream"}
     for row in data["rows"]:
         assert set(row) >= {"controller", "activity", "speed_mps", "metabolic_j_per_kg", "stability_cm", "fall_rate",
                             "adaptation_s",
@@ -585,6 +586,9 @@ def test_compare_can_stream_the_har_label_every_hop():
     assert CompareConfig(hop_s=0.2, votes=3).stream.votes == 3 and CompareConfig(hop_s=None).stream is None
     text = markdown_tables({"rows": [], "adaptation": [], "config": asdict(CompareConfig(hop_s=0.2))})
     assert "The HAR label streamed: the latest window classified every 0.2 s, the majority of the last 3" in text
+    models = {"rl": "stairs-blind", "har-rl": "runs/mine", "har": "svm-stream"}
+    text = markdown_tables({"rows": [], "adaptation": [], "config": asdict(CompareConfig()), "models": models})
+    assert text.endswith(" Policies: rl `stairs-blind`, har-rl `runs/mine`; HAR model `svm-stream`.")
     with pytest.raises(Exo2DError, match=r"the hop \(--hop\) must be"):
         CompareConfig(hop_s=-1.0)
 

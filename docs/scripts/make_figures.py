@@ -105,22 +105,16 @@ def har_walk_gif(path: Path) -> None:
     exo2d(["har-walk", "--gif", str(path), "--frame-every", "3"])  # the whole schedule, as tutorial 5's command
 
 
-CLIMBER = Path(__file__).resolve().parents[2] / "benchmarks" / "experts" / "seed0" / "ankle30" / "student"
-"""The climbing GIF's walker: seed 0's student on the 30 degree ankle (kept, not bundled; benchmarks/experts)."""
-
-
 def climb_gif(path: Path, work: Path) -> None:
-    """``CLIMBER`` up the compare's 15 cm stairs, told what a 32-sample HAR model streams every 0.2 s (the compare's
-    stairs-up row: "walk" until the first label at 0.63 s), as `exo2d har-walk up.csv --compared --hop 0.2` draws it."""
+    """The bundled ``stairs`` policy up the compare's 15 cm stairs, told what the shipped ``svm-stream`` HAR model
+    streams every 0.2 s (the compare's stairs-up row: "walk" until the first label at 0.63 s), as `exo2d har-walk
+    up.csv --compared --policy stairs --har svm-stream --hop 0.2` draws it."""
     from exo2d.cli import main as exo2d
     from exo2d.imu import make_schedule
 
     work.mkdir(parents=True, exist_ok=True)
     schedule = make_schedule(work / "stairs_up.csv", (("stairs_up", 11.0),), subject=7, seed=1000)
-    har = work / "har32.skops"
-    if not har.exists():
-        exo2d(["har", "train", "sample", "--window", "32", "--split", "subject", "--out", str(har)])
-    exo2d(["har-walk", str(schedule), "--compared", "--policy", str(CLIMBER), "--har", str(har), "--hop", "0.2",
+    exo2d(["har-walk", str(schedule), "--compared", "--policy", "stairs", "--har", "svm-stream", "--hop", "0.2",
            "--seconds", "10", "--seed", "1000", "--frame-every", "3", "--gif", str(path)])
 
 
@@ -165,7 +159,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--train", action="store_true", help="also train 'quick' for the learning curve and montage")
     parser.add_argument("--runs", type=Path, default=Path("runs/docs"), help="where --train trains, and the climbing "
-                                                                             "GIF's HAR model goes (default: runs/docs)")
+                                                                             "GIF's IMU schedule goes (default: runs/docs)")
     args = parser.parse_args()
     IMAGES.mkdir(parents=True, exist_ok=True)
     standing_frame(IMAGES / "standing.png")
