@@ -66,3 +66,32 @@ def test_demo_writes_a_gif_of_the_bundled_walker(tmp_path):
     assert result.returncode == 0, result.stderr
     with Image.open(out) as gif:
         assert gif.n_frames == 61
+
+
+def test_the_bundled_stairs_policies_climb_and_the_told_one_gets_further_down():
+    """Real physics and the shipped streaming SVM, on exo2d compare's 15 cm stairs (its rows' first 5 episodes):
+    told or not, the stairs students climb; not told, stairs-blind falls early in every descent, and the label
+    takes stairs further down (tutorial 5's table)."""
+    import numpy as np
+
+    from exo2d.compare import CompareConfig, _episode_metrics, _har_model_or_bundled, _run, load_controllers, \
+        row_recording
+
+    config = CompareConfig(episodes=5)
+    model = _har_model_or_bundled(None, config)
+    _, blind, told = load_controllers()
+    assert (blind.name, blind.labelled, told.name, told.labelled) == ("rl", False, "har-rl", True)
+    runs = {}
+    for controller in (blind, told):
+        for activity in ("stairs_up", "stairs_down"):
+            runs[controller.name, activity] = [
+                _episode_metrics(_run(controller, activity, config.seconds, config.seed + k, config,
+                                      row_recording(activity, k, config, model) if controller.labelled else None,
+                                      model, "har" if controller.labelled else "none")[0])
+                for k in range(config.episodes)]
+    for name in ("rl", "har-rl"):  # up ten 15 cm stairs or more in 10 s (a tread is 30 cm)
+        assert sum(e["fell"] for e in runs[name, "stairs_up"]) <= 1
+        assert min(e["distance_m"] for e in runs[name, "stairs_up"]) > 3.0
+    assert all(e["fell"] and e["distance_m"] < 2.5 for e in runs["rl", "stairs_down"])
+    down = {name: np.mean([e["distance_m"] for e in runs[name, "stairs_down"]]) for name in ("rl", "har-rl")}
+    assert down["har-rl"] > 2 * down["rl"]
