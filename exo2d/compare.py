@@ -371,6 +371,7 @@ def compare(controllers: Optional[List[Controller]] = None, config: CompareConfi
                 row[key] = float(np.nanmean(data)) if np.isfinite(data).any() else math.nan
                 row[f"{key}_std"] = float(np.nanstd(data)) if np.isfinite(data).any() else math.nan
             row["fall_rate"] = float(np.mean([e["fell"] for e in episodes]))
+            row["fall_rate_ci"] = list(fall_interval(sum(e["fell"] for e in episodes), config.episodes))
             symmetry = symmetry_measures(gaits)
             row.update({key: symmetry[key] for key in GAIT_KEYS})
             row["adaptation_s"] = adaptation[controller.name]["adaptation_s"]
@@ -421,6 +422,24 @@ def run_course(controller: Controller, config: CompareConfig = CompareConfig(), 
     }
 
 
+def fall_interval(falls: int, episodes: int, confidence: float = 0.95) -> Tuple[float, float]:
+    """The Wilson score interval of a fall rate of ``falls`` in ``episodes`` (SciPy's ``binomtest``): where the
+    true rate lies with ``confidence``. 3 falls in 30 episodes: 3-26 %, so 30 episodes tell 10 % from 30 %, not
+    from 15 %."""
+    from scipy.stats import binomtest
+
+    interval = binomtest(int(falls), int(episodes)).proportion_ci(confidence, method="wilson")
+    return float(interval.low), float(interval.high)
+
+
+def _falls(row: Dict[str, Any]) -> str:
+    """A row's fall rate, with its 95 % interval where the row has one (e.g. ``10% (3-26)``)."""
+    if "fall_rate_ci" not in row:
+        return f"{row['fall_rate']:.0%}"
+    low, high = row["fall_rate_ci"]
+    return f"{row['fall_rate']:.0%} ({100 * low:.0f}-{100 * high:.0f})"
+
+
 def _cell(mean: float, std: float, digits: int = 2) -> str:
     if not math.isfinite(mean):
         return "-"
@@ -433,14 +452,14 @@ def _percent(value: Optional[float]) -> str:
 
 def markdown_tables(result: Dict[str, Any]) -> str:
     """The comparison as Markdown: per-activity metrics (paper Tables 3-4) and adaptation times (3.3)."""
-    lines = ["| activity | controller | speed (m/s) | metabolic proxy (J/kg/s) | stability (cm) | falls "
+    lines = ["| activity | controller | speed (m/s) | metabolic proxy (J/kg/s) | stability (cm) | falls (95 % interval) "
              "| step length SI (%) | step-through |",
              "|---|---|---|---|---|---|---|---|"]
     for row in sorted(result["rows"], key=lambda r: (COMPARE_ACTIVITIES.index(r["activity"]),
                                                      CONTROLLERS.index(r["controller"]))):
         lines.append(f"| {row['activity']} | {row['controller']} | {_cell(row['speed_mps'], row['speed_mps_std'])} | "
                      f"{_cell(row['metabolic_j_per_kg'], row['metabolic_j_per_kg_std'])} | "
-                     f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {row['fall_rate']:.0%} | "
+                     f"{_cell(row['stability_cm'], row['stability_cm_std'])} | {_falls(row)} | "
                      f"{_percent(row.get('step_length_symmetry_pct'))} | {'yes' if row.get('step_through') else 'no'} "
                      "|")
     change = " then ".join(f"{label} {seconds:g} s" for label, seconds in result["config"]["adaptation_schedule"])
@@ -465,7 +484,8 @@ def markdown_tables(result: Dict[str, Any]) -> str:
     lines += ["", f"{c['episodes']} episodes of {c['seconds']:g} s per cell (env seeds "
                   f"{c['seed']}-{c['seed'] + c['episodes'] - 1}); "
               "mean ± standard deviation over episodes; step length SI: the symmetry index of the left and right "
-              "step lengths (0 % symmetric, 200 % a step-to gait), footfalls pooled over the episodes."]
+              "step lengths (0 % symmetric, 200 % a step-to gait), footfalls pooled over the episodes; falls: the share of "
+              "episodes that fell, and the Wilson interval that holds the true rate with 95 % confidence."]
     if c.get("hop_s"):
         lines[-1] += (f" The HAR label streamed: the latest window classified every {c['hop_s']:g} s, the majority "
                       f"of the last {c['votes']} told.")

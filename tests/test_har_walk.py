@@ -533,6 +533,7 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
                             "step_length_symmetry_pct", "step_time_symmetry_pct", "double_support_fraction",
                             "flight_fraction", "step_through"}
         assert row["metabolic_j_per_kg"] > 0 and 0.0 <= row["fall_rate"] <= 1.0
+        assert row["fall_rate_ci"][0] <= row["fall_rate"] <= row["fall_rate_ci"][1]
     assert [c["controller"] for c in data["course"]] == ["pd", "rl", "har-rl"]
     assert [tuple(pair) for pair in config["course"]] == [("walking", 5.0), ("stairs_up", 8.0), ("walking", 3.0),
                                                           ("stairs_down", 8.0), ("walking", 4.0)]
@@ -1006,3 +1007,15 @@ def test_the_mode_offset_is_what_a_controller_without_the_mode_adds_to_move_the_
             break
     assert np.abs(offsets[0]).max() < np.abs(offsets[-1]).max()  # blended in from the walking reference
     assert np.abs(np.asarray(offsets)).max() > 0.3
+
+
+def test_a_fall_rate_comes_with_its_95_percent_interval():
+    """The Wilson interval (SciPy): 3 falls in 30 leave the true rate anywhere in 3-26 %; none in 30 still 0-11 %."""
+    from exo2d.compare import _falls, fall_interval
+
+    low, high = fall_interval(3, 30)
+    assert low == pytest.approx(0.0346, abs=1e-4) and high == pytest.approx(0.2562, abs=1e-4)
+    assert fall_interval(0, 30)[0] == 0.0 and fall_interval(0, 30)[1] == pytest.approx(0.1135, abs=1e-4)
+    assert fall_interval(30, 30)[1] == pytest.approx(1.0)
+    assert _falls({"fall_rate": 0.1, "fall_rate_ci": [low, high]}) == "10% (3-26)"
+    assert _falls({"fall_rate": 0.1}) == "10%"  # a row of an older --json, without the interval
