@@ -117,6 +117,11 @@ class ActivityConfig:
     """The reference gait each activity label selects, as an exoskeleton's modes do: (activity, ((GaitConfig
     field, value), ...)) pairs on top of the env's gait; an activity not named keeps the walking reference.
     The label picks it (what the controller is told), not the true activity: a wrong label, a wrong mode."""
+    ankle_ranges: Tuple[Tuple[str, Tuple[float, float]], ...] = ()
+    """The ankle's stops each activity label selects, as an exoskeleton's mode may set its joint stops: (activity,
+    (plantarflexion, dorsiflexion) degrees) pairs, e.g. ``(("stairs_down", (-50, 30)),)``; an activity not named
+    keeps the body's ``BodyConfig.ankle_range_deg``. The label picks them, as it picks ``gaits``. A stop that
+    narrows waits for the ankle to come back inside it, so a change of label never pushes the joint."""
     first_label_s: NonNegative = 0.0
     """Each episode starts told "walk" for this long (s), then the activity, as a HAR label arrives only when its
     first window is complete (0.64 s with 32 samples at 50 Hz); 0: told at once. A ``reset`` told a label, or an
@@ -161,6 +166,9 @@ class ActivityConfig:
         if len({a for a, _ in gaits}) != len(gaits):
             raise Exo2DError(f"ActivityConfig.gaits names an activity twice: {[a for a, _ in gaits]}")
         object.__setattr__(self, "gaits", tuple(gaits))
+        object.__setattr__(self, "ankle_ranges", tuple(self._checked_ankle_range(e) for e in self.ankle_ranges))
+        if len({a for a, _ in self.ankle_ranges}) != len(self.ankle_ranges):
+            raise Exo2DError(f"ActivityConfig.ankle_ranges names an activity twice: {[a for a, _ in self.ankle_ranges]}")
         names = [name for name, _ in self.emphasis]
         if sorted(names) != sorted(ACTIVITIES) or not all(isinstance(e, Emphasis) for _, e in self.emphasis):
             raise Exo2DError("ActivityConfig.emphasis must give one Emphasis for each of "
@@ -175,6 +183,23 @@ class ActivityConfig:
         if self.run_up_legs and self.run_up_policy is None:
             raise Exo2DError("ActivityConfig.run_up_legs follow the walking run-up: set ActivityConfig.run_up_policy "
                              "too")
+
+    @staticmethod
+    def _checked_ankle_range(entry: Any) -> Tuple[str, Tuple[float, float]]:
+        """One of ``ankle_ranges`` as (activity, (low, high)), or an error naming what is wrong with it."""
+        try:
+            activity, (low, high) = entry
+            low, high = float(low), float(high)
+        except (TypeError, ValueError):
+            raise Exo2DError(f"ActivityConfig.ankle_ranges: each entry is (activity, (low, high) degrees), got "
+                             f"{entry!r}") from None
+        if activity not in ACTIVITIES:
+            raise Exo2DError(f"ActivityConfig.ankle_ranges: unknown activity {activity!r} in {entry!r}: expected one "
+                             f"of {', '.join(ACTIVITIES)}")
+        if not (math.isfinite(low) and math.isfinite(high) and -90 <= low < 0 < high <= 90):
+            raise Exo2DError(f"ActivityConfig.ankle_ranges[{activity!r}]: the stops must be (low, high) degrees with "
+                             f"-90 <= low < 0 < high <= 90 (standing inside them), got {(low, high)!r}")
+        return (activity, (low, high))
 
     @staticmethod
     def _checked_leg(entry: Any) -> Tuple[str, str, Tuple[float, float]]:
@@ -209,6 +234,11 @@ class ActivityConfig:
     def emphasis_of(self, activity: str) -> Emphasis:
         """The ``Emphasis`` of ``activity``."""
         return dict(self.emphasis)[activity]
+
+    def ankle_range_of(self, activity: Optional[str], body_range: Tuple[float, float]) -> Tuple[float, float]:
+        """The ankle's stops (degrees) the label ``activity`` selects: its ``ankle_ranges`` entry, else
+        ``body_range``."""
+        return dict(self.ankle_ranges).get(activity, tuple(body_range)) if activity is not None else tuple(body_range)
 
     def gait_changes_of(self, activity: Optional[str]) -> Tuple[Tuple[str, float], ...]:
         """The reference-gait changes the label ``activity`` selects (none for an activity not in ``gaits``)."""

@@ -335,6 +335,7 @@ class Biped:
         self._joints: List[Tuple[pymunk.Body, pymunk.Body]] = []
         self.motors: List[pymunk.SimpleMotor] = []
         self.springs: List[pymunk.DampedRotarySpring] = []
+        self._limits: List[pymunk.RotaryLimitJoint] = []
         constraints: List[pymunk.Constraint] = []
         ranges = c.joint_ranges
         for leg in range(2):
@@ -348,8 +349,9 @@ class Biped:
                 motor = pymunk.SimpleMotor(parent, child, -float(c.max_speeds[3 * leg + j]))
                 motor.max_force = 0.0
                 spring = pymunk.DampedRotarySpring(parent, child, 0.0, 0.0, 0.0)
-                constraints += [pymunk.PivotJoint(parent, child, anchor, (0, 0)),
-                                pymunk.RotaryLimitJoint(parent, child, low, high), motor, spring]
+                limit = pymunk.RotaryLimitJoint(parent, child, low, high)
+                constraints += [pymunk.PivotJoint(parent, child, anchor, (0, 0)), limit, motor, spring]
+                self._limits.append(limit)
                 self.motors.append(motor)
                 self.springs.append(spring)
                 self._joints.append((parent, child))
@@ -518,6 +520,24 @@ class Biped:
     def motor_impulses(self) -> List[float]:
         """The impulse (N m s) each joint's actuator applied in the last physics step, action order."""
         return [motor.impulse for motor in self.motors]
+
+    def set_ankle_stops(self, low: float, high: float) -> Tuple[float, float]:
+        """Move both ankles' stops towards (``low``, ``high``) (rad), as far as each ankle allows now: a stop never
+        closes past where its joint is (that would kick it), so a narrower range takes hold as each ankle comes back
+        inside it. Returns the range the two ankles' stops now span (the lower low, the higher high), for the caller
+        to call again until it is the asked one."""
+        held = []
+        for leg in range(2):
+            limit = self._limits[3 * leg + 2]
+            parent, child = self._joints[3 * leg + 2]
+            angle = child.angle - parent.angle
+            limit.min, limit.max = min(low, angle), max(high, angle)
+            held.append((limit.min, limit.max))
+        return min(h[0] for h in held), max(h[1] for h in held)
+
+    def ankle_stops(self) -> Tuple[Tuple[float, float], Tuple[float, float]]:
+        """Each ankle's stops (low, high) now (rad), left then right."""
+        return tuple((self._limits[3 * leg + 2].min, self._limits[3 * leg + 2].max) for leg in range(2))
 
     def joint_angles(self) -> np.ndarray:
         """Joint angles (rad) in the action's order, shape (6,)."""

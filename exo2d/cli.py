@@ -157,7 +157,7 @@ def _cmd_distill(args: argparse.Namespace) -> int:
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed, told=not args.no_label, blind_residual_range_rad=args.residual_range)
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
-                           mode_blend_s=args.mode_blend, first_label_s=args.first_label)
+                           mode_blend_s=args.mode_blend, first_label_s=args.first_label, ankle_modes=args.ankle_modes)
     print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
           "(Ctrl-C writes the student so far)")
     result = distill(experts, env_config, args.out, start_from=args.start_from, config=config,
@@ -473,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     distill.add_argument("--no-label", action="store_true",
                          help="a student not told the activity (compare's rl): no label in its observation, no "
                               "gait mode; the same experts teach it")
+    distill.add_argument("--ankle-modes", action="store_true",
+                         help="an expert trained on another ankle range brings it as its label's ankle stops (an "
+                              "exoskeleton's mode; ActivityConfig.ankle_ranges) instead of being refused")
     distill.add_argument("--residual-range", type=_positive_float, metavar="RAD",
                          help="with --no-label: the student's residual action range (rad; default: the env's)")
     distill.set_defaults(func=_cmd_distill)

@@ -132,6 +132,9 @@ def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: 
         theirs, ours = getattr(trained, name), getattr(env_config, name)
         if name == "gait":  # its reward weights change what the expert learnt, not what its actions do
             theirs, ours = gait_controls(theirs), gait_controls(ours)
+        if name == "body":  # the body as its label leaves it: the ankle stops a mode sets (ActivityConfig.ankle_ranges)
+            ours = dataclasses.replace(ours, ankle_range_deg=env_config.activity.ankle_range_of(label,
+                                                                                                ours.ankle_range_deg))
         if theirs != ours:
             raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) was trained with another {name} than "
                              f"this env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")
@@ -162,7 +165,7 @@ def blind_student_env(env_config: Any, residual_range_rad: Optional[float] = Non
     if env_config.action_mode != "residual" and activity.gaits:
         raise Exo2DError(f"distill: gait modes with action_mode {env_config.action_mode!r}: a student not told the "
                          "label is taught through residual actions only")
-    blind = dataclasses.replace(activity, in_observation=False, gaits=(), first_label_s=0.0)
+    blind = dataclasses.replace(activity, in_observation=False, gaits=(), ankle_ranges=(), first_label_s=0.0)
     return dataclasses.replace(env_config, activity=blind, residual_range_rad=(
         env_config.residual_range_rad if residual_range_rad is None else residual_range_rad))
 
@@ -281,7 +284,7 @@ def _write_student(folder: Path, start: Any, policy: Any, normalizer: Any, env_c
 
 def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.12, 0.18), run_m: float = 0.3,
               slope_deg: float = 10.0, period_s: float = 0.0, mode_blend_s: Optional[float] = None,
-              first_label_s: float = 0.0) -> Any:
+              first_label_s: float = 0.0, ankle_modes: bool = False) -> Any:
     """A student's env for ``experts`` (walk, stairs_up, stairs_down, slope): the walk expert's env with every
     activity in the draw, each stairs expert's mode for its label, stairs of ``run_m`` tread drawn from
     ``rise_range_m`` each episode, and slopes from -``slope_deg`` to +``slope_deg``. ``period_s`` 0: one
@@ -289,7 +292,10 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     changes of the transition course). ``mode_blend_s`` (None: the walk expert's) is how fast a new label's mode
     blends in (``ActivityConfig.mode_blend_s``): that of experts trained walked in with a short blend.
     ``first_label_s`` (``ActivityConfig.first_label_s``): each episode starts told "walk" for this long, as in
-    ``exo2d compare`` before the HAR model's first window is in; the walk expert teaches until then."""
+    ``exo2d compare`` before the HAR model's first window is in; the walk expert teaches until then.
+    ``ankle_modes``: an expert whose body's ankle range differs from the walk expert's brings it as its label's
+    ankle stops (``ActivityConfig.ankle_ranges``), as an exoskeleton's mode may set them; else such an expert is
+    refused (``check_expert``: another body)."""
     from .policies import PRESET_FILE, resolve
     from .presets import env_config_from_dict
 
@@ -308,10 +314,17 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     for label in ("stairs_up", "stairs_down"):
         theirs = trained_env(experts[label]).get("activity", {}).get("gaits", [])
         modes += [entry for entry in theirs if entry[0] == label]
+    ankles = []
+    walk_ankle = env_config_from_dict(values).body.ankle_range_deg
+    for label in names[1:] if ankle_modes else ():
+        theirs = env_config_from_dict(trained_env(experts[label])).body.ankle_range_deg
+        if tuple(theirs) != tuple(walk_ankle):
+            ankles.append([label, list(theirs)])
     if not (isinstance(period_s, (int, float)) and period_s >= 0):
         raise Exo2DError(f"mixed_env: period_s must be a number >= 0 (s), got {period_s!r}")
     values["activity"].update(activity="random", in_observation=True, choices=list(names), period_s=float(period_s),
-                              gaits=modes, run_up_policy=None, run_up_legs=[])  # the walk expert's run-ups stay its own
+                              gaits=modes, ankle_ranges=ankles, run_up_policy=None,
+                              run_up_legs=[])  # the walk expert's run-ups stay its own
     if mode_blend_s is not None:
         values["activity"]["mode_blend_s"] = mode_blend_s
     values["activity"]["first_label_s"] = first_label_s

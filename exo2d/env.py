@@ -513,6 +513,16 @@ class Exo2DEnv(gym.Env):
         changes = self.config.activity.gait_changes_of(self._label)
         return dataclasses.replace(self.config.gait, **dict(changes)) if changes else self.config.gait
 
+    def _hold_ankle_stops(self) -> None:
+        """Move the ankles' stops towards the current label's (``ActivityConfig.ankle_ranges``), as far as the
+        ankles allow now (``Biped.set_ankle_stops``); called every step until they are there."""
+        if not self.config.activity.ankle_ranges or getattr(self, "biped", None) is None:
+            return
+        wanted = self.config.activity.ankle_range_of(self._label, self.config.body.ankle_range_deg)
+        target = tuple(math.radians(a) for a in wanted)
+        if self._ankle_stops != target:
+            self._ankle_stops = self.biped.set_ankle_stops(*target)
+
     def _select_reference(self, at_reset: bool = False) -> None:
         """Select the current label's reference gait (``_mode_gait``).
 
@@ -638,6 +648,8 @@ class Exo2DEnv(gym.Env):
         self.course.add_to(self.space)
         self.biped = biped_class()(self.space, c.body, angles, self.course.height_at)
         self._stepper = SpaceStepper(self.space)
+        self._ankle_stops = tuple(math.radians(a) for a in c.body.ankle_range_deg)  # where the body put them
+        self._hold_ankle_stops()
         self._required_m = -c.min_speed_mps * c.min_speed_grace_s if c.min_speed_mps is not None else 0.0
         self._recent_m.clear()  # the distances of the activity's last max_speed_window_s
         self._x0 = self.biped.pelvis.position.x
@@ -702,10 +714,11 @@ class Exo2DEnv(gym.Env):
         reward = float(sum(self._last_terms.values()))
         # 5. the episode's end, from the body's state
         fell, flight, too_slow, too_fast = self._episode_end()
-        # 6. the gait clock, the moving leg, the activity and the label for the next step
+        # 6. the gait clock, the moving leg, the activity and the label (its ankle stops) for the next step
         self._advance_clock(clock_action)
         self._update_moving_leg()
         self._next_activity()
+        self._hold_ankle_stops()
         # 7. what the policy sees, and the info
         self._last_obs = self._observation()
         info = self._info(moving, fell=fell, blowup=False, flight=flight, too_slow=too_slow, too_fast=too_fast)
@@ -1161,6 +1174,7 @@ class Exo2DEnv(gym.Env):
         self._label = activity_of_label(label)
         self._pending_label = None  # told now: a label still to come is overtaken
         self._select_reference()
+        self._hold_ankle_stops()
         if self.biped is not None and self.config.activity.one_hot:
             self._last_obs = self._observation()
 

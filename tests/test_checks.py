@@ -25,6 +25,7 @@ CONFIGS = (ActivityConfig, Emphasis, PDConfig, BodyConfig, CompareConfig, EnvCon
            StreamConfig, PPOConfig, RewardConfig, GaitConfig, Terrain)
 CHECKED_IN_POST_INIT = {("ActivityConfig", "emphasis"), ("ActivityConfig", "gaits"),
                         ("ActivityConfig", "run_up_policy"), ("ActivityConfig", "run_up_legs"),
+                        ("ActivityConfig", "ankle_ranges"),
                         ("PDConfig", "modes"), ("EnvConfig", "max_speed_mps"),
                         ("CompareConfig", "adaptation_schedule"), ("CompareConfig", "course")}
 """Fields whose rule ties them to a table or another config (checked in ``__post_init__`` instead)."""

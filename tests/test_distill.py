@@ -178,6 +178,31 @@ def test_a_walk_expert_trained_with_run_ups_gives_a_student_env_without_them(tmp
     assert evaluation.run_up_policy is None and evaluation.run_up_legs == ()
 
 
+def test_an_expert_on_another_ankle_range_is_refused_or_brings_it_as_its_labels_ankle_stops(tmp_path):
+    import shutil
+
+    from exo2d.distill import blind_student_env, check_expert, mixed_env
+    from exo2d.policies import PRESET_FILE
+
+    descender = tmp_path / "wider-ankle"
+    shutil.copytree(load_policy("har-walk").folder, descender)
+    preset = json.loads((descender / PRESET_FILE).read_text())
+    preset.get("env", preset)["body"]["ankle_range_deg"] = [-50.0, 30.0]
+    (descender / PRESET_FILE).write_text(json.dumps(preset))
+    experts = {"walk": "har-walk", "stairs_up": "har-walk", "stairs_down": str(descender), "slope": "har-walk"}
+    plain = mixed_env(experts)
+    assert plain.activity.ankle_ranges == () and plain.body.ankle_range_deg == (-50.0, 20.0)
+    with pytest.raises(Exo2DError, match=r"stairs_down expert .* another body"):
+        check_expert("stairs_down", load_policy(str(descender)), plain)
+    moded = mixed_env(experts, ankle_modes=True)
+    assert moded.activity.ankle_ranges == (("stairs_down", (-50.0, 30.0)),)
+    assert moded.body == plain.body  # the body stays the walk expert's; the label moves the ankle's stops
+    check_expert("stairs_down", load_policy(str(descender)), moded)
+    with pytest.raises(Exo2DError, match=r"stairs_up expert .* another body"):  # its label keeps the body's stops
+        check_expert("stairs_up", load_policy(str(descender)), moded)
+    assert blind_student_env(moded).activity.ankle_ranges == ()  # nothing tells a blind student the label
+
+
 KEPT = Path(__file__).resolve().parents[1] / "benchmarks" / "experts" / "seed1"
 
 

@@ -859,3 +859,53 @@ def test_a_pace_names_what_is_wrong_with_it(value, message):
 
     with pytest.raises(ValueError, match=r"EnvConfig.max_speed_mps.*" + message):
         EnvConfig(max_speed_mps=value)
+
+
+@pytest.mark.parametrize("ankle_ranges, message", [
+    ((("stairs_down", (-50, 30)), ("stairs_down", (-40, 25))), "ankle_ranges names an activity twice"),
+    ((("sideways", (-50, 30)),), "unknown activity 'sideways'"),
+    ((("stairs_down", (10, 30)),), r"ankle_ranges\['stairs_down'\]: the stops must be .* got \(10.0, 30.0\)"),
+    ((("stairs_down", 30),), r"each entry is \(activity, \(low, high\) degrees\), got \('stairs_down', 30\)"),
+])
+def test_ankle_stops_per_activity_are_checked_by_name(ankle_ranges, message):
+    from exo2d.activity import ActivityConfig
+
+    with pytest.raises(Exo2DError, match=message):
+        ActivityConfig(activity="walk", ankle_ranges=ankle_ranges)
+
+
+def test_a_narrower_ankle_stop_waits_for_the_ankle_instead_of_kicking_it():
+    """Real Pymunk: a stop never closes past where the joint is; it takes hold as the ankle comes back."""
+    space = pymunk.Space()
+    biped = Biped(space, BodyConfig(), np.zeros(6), lambda x: 0.0)
+    wide = (math.radians(-50), math.radians(30))
+    assert biped.set_ankle_stops(*wide) == pytest.approx(wide)
+    assert biped.ankle_stops() == (pytest.approx(wide), pytest.approx(wide))
+    shank, foot = biped.shanks[0], biped.feet[0]
+    foot.angle = shank.angle + math.radians(25)  # the left ankle dorsiflexed past 20 degrees
+    held = biped.set_ankle_stops(math.radians(-50), math.radians(20))
+    assert held[1] == pytest.approx(math.radians(25))  # held where the ankle is, not pushed back
+    assert biped.ankle_stops()[1][1] == pytest.approx(math.radians(20))  # the other ankle's closes at once
+    foot.angle = shank.angle + math.radians(10)
+    assert biped.set_ankle_stops(math.radians(-50), math.radians(20))[1] == pytest.approx(math.radians(20))
+
+
+def test_the_label_selects_its_ankle_stops_in_the_env():
+    """Real physics: told stairs down, the ankles get that mode's stops; told walk again, the body's come back as the
+    ankles allow; an env without ``ankle_ranges`` keeps the body's."""
+    from exo2d.activity import ActivityConfig
+
+    activity = ActivityConfig(activity="walk", ankle_ranges=(("stairs_down", (-50.0, 30.0)),))
+    env = Exo2DEnv(activity=activity)
+    env.reset(seed=0, options={"label": "stairs_down"})
+    wide, body = (math.radians(-50), math.radians(30)), (math.radians(-50), math.radians(20))
+    assert env.biped.ankle_stops() == (pytest.approx(wide), pytest.approx(wide))
+    env.set_label("walk")
+    for _ in range(30):  # standing still with zero torque: the ankles stay well inside 20 degrees
+        env.step(np.zeros(6))
+    assert env.biped.ankle_stops() == (pytest.approx(body), pytest.approx(body))
+    env.set_label("stairs_down")
+    assert env.biped.ankle_stops() == (pytest.approx(wide), pytest.approx(wide))  # at once, before the next step
+    plain = Exo2DEnv(activity=ActivityConfig(activity="walk"))
+    plain.reset(seed=0, options={"label": "stairs_down"})
+    assert plain.biped.ankle_stops() == (pytest.approx(body), pytest.approx(body))
