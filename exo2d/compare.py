@@ -165,15 +165,17 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     terrain = dataclasses.asdict(terrain) if dataclasses.is_dataclass(terrain) else dict(terrain)
     terrain.update(step_rise_m=config.stair_rise_m, step_run_m=config.stair_run_m,
                    slope_deg=-config.slope_deg if activity == "slope_down" else config.slope_deg)
-    # The controller's gait modes (ActivityConfig.gaits) go with it, and how fast a new one blends in.
+    # The controller's gait modes (ActivityConfig.gaits) and ankle stops (ankle_ranges) go with it, and how fast a
+    # new mode blends in.
     own = values.get("activity", {})
     own = dataclasses.asdict(own) if isinstance(own, ActivityConfig) else dict(own)
     modes = tuple(own.get("gaits", ()))
+    ankles = tuple(own.get("ankle_ranges", ()))
     blend = own.get("mode_blend_s", ActivityConfig.mode_blend_s)
     env = env_config_from_dict({**values, "terrain": terrain, "measure_effort": True, "max_episode_seconds": seconds,
                                 "activity": ActivityConfig(activity=ENV_ACTIVITY.get(activity, activity),
                                                            in_observation=told, gaits=modes,
-                                                           mode_blend_s=blend,
+                                                           ankle_ranges=ankles, mode_blend_s=blend,
                                                            terrain_lead_m=config.terrain_lead_m)})
     return env.for_evaluation()
 
@@ -208,11 +210,12 @@ def load_controllers(rl_model: str = "stairs-blind", har_rl_model: str = "stairs
 
 
 def policy_controller(name: str, policy: Any) -> Controller:
-    """A trained policy as a controller: its own env settings and gait modes; the activity is the comparison's."""
+    """A trained policy as a controller: its own env settings, gait modes and ankle stops; the activity is the
+    comparison's."""
     from .presets import env_config_to_dict
 
     values = env_config_to_dict(policy.env_config)
-    values["activity"] = {name: values["activity"][name] for name in ("gaits", "mode_blend_s")}
+    values["activity"] = {name: values["activity"][name] for name in ("gaits", "ankle_ranges", "mode_blend_s")}
     return Controller(name, policy, values, told=policy.env_config.activity.one_hot)
 
 

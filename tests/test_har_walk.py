@@ -949,6 +949,25 @@ def test_row_config_puts_a_trained_policy_on_a_comparison_row():
         row_config(told, "stairs")
 
 
+def test_a_policys_ankle_stops_go_with_it_onto_a_comparison_row():
+    """A student distilled with ``--ankle-modes`` meets the compare's stairs with its label's ankle stops."""
+    from exo2d.compare import row_config
+    from exo2d.policies import load_policy
+
+    told = load_policy("har-walk")
+    wider = dataclasses.replace(told, env_config=dataclasses.replace(told.env_config, activity=dataclasses.replace(
+        told.env_config.activity, ankle_ranges=(("stairs_down", (-50.0, 30.0)),))))
+    down, walk = row_config(wider, "stairs_down"), row_config(wider, "walk")
+    assert down.activity.ankle_ranges == walk.activity.ankle_ranges == (("stairs_down", (-50.0, 30.0)),)
+    assert down.body.ankle_range_deg == told.env_config.body.ankle_range_deg  # the body's own, for other labels
+    env = Exo2DEnv(config=down)
+    env.reset(seed=0)
+    env.set_label("stairs_down")
+    env.step(np.zeros(6))
+    assert all(high == pytest.approx(np.radians(30.0)) for _, high in env.biped.ankle_stops())
+    assert row_config(told, "stairs_down").activity.ankle_ranges == ()
+
+
 def test_an_episode_can_start_told_walk_until_the_first_har_window_is_in():
     config = EnvConfig(activity=ActivityConfig(activity="stairs_up", first_label_s=0.5), fall_height=-5.0,
                        fall_tilt_deg=179.0)
