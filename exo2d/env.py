@@ -515,11 +515,13 @@ class Exo2DEnv(gym.Env):
 
     def _hold_ankle_stops(self) -> None:
         """Move the ankles' stops towards the current label's (``ActivityConfig.ankle_ranges``), as far as the
-        ankles allow now (``Biped.set_ankle_stops``); called every step until they are there."""
+        ankles allow now (``Biped.set_ankle_stops``); called every step until they are there. The ankles' servo
+        targets keep within the label's range at once (a narrower one drives the ankle back inside it)."""
         if not self.config.activity.ankle_ranges or getattr(self, "biped", None) is None:
             return
         wanted = self.config.activity.ankle_range_of(self._label, self.config.body.ankle_range_deg)
         target = tuple(math.radians(a) for a in wanted)
+        self._ranges[2] = self._ranges[5] = list(target)  # the ankles', in the action's order
         if self._ankle_stops != target:
             self._ankle_stops = self.biped.set_ankle_stops(*target)
 

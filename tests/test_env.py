@@ -909,3 +909,22 @@ def test_the_label_selects_its_ankle_stops_in_the_env():
     plain = Exo2DEnv(activity=ActivityConfig(activity="walk"))
     plain.reset(seed=0, options={"label": "stairs_down"})
     assert plain.biped.ankle_stops() == (pytest.approx(body), pytest.approx(body))
+
+
+@pytest.mark.parametrize("ranges, reach", [((("stairs_down", (-50.0, 30.0)),), (24.0, 30.5)), ((), (15.0, 20.5))])
+def test_the_ankles_servos_drive_within_the_labels_ankle_stops(ranges, reach):
+    """Real physics: told stairs down, an ankle driven to the top of its range dorsiflexes past the body's 20 degrees
+    when that mode's stops are 30 degrees (the servo's target spans the mode's range, not only the stops); the
+    body's own range holds it at 20 without them."""
+    from exo2d.activity import ActivityConfig
+
+    env = Exo2DEnv(activity=ActivityConfig(activity="walk", ankle_ranges=ranges), action_mode="position",
+                   fall_height=-5.0, fall_tilt_deg=179.0)
+    env.reset(seed=0, options={"label": "stairs_down"})
+    action = np.zeros(6)
+    action[[2, 5]] = 1.0  # the top of each ankle's range
+    top = -90.0
+    for _ in range(30):  # 1 s
+        env.step(action)
+        top = max(top, float(np.degrees(env.biped.joint_angles()[[2, 5]]).max()))
+    assert reach[0] < top < reach[1]
