@@ -544,13 +544,15 @@ def test_compare_runs_end_to_end_and_its_json_has_every_row():
 
 @pytest.mark.slow
 def test_the_course_counts_each_fall_in_the_section_it_came_in():
-    """Real physics: the PD walker walks 3 s of level ground, then falls on 15 cm stairs, in every episode."""
+    """Real physics: the PD walker walks 3 s of level ground, then falls on 15 cm stairs, in every episode. Told the
+    paper's label (``hop_s=None``: one per window step): the streamed 0.64 s label can say stairs for a moment on
+    level ground, and the PD walker obeys it (7 % of the compare's walks fall so)."""
     from dataclasses import asdict
 
     from exo2d.compare import CompareConfig, load_controllers, markdown_tables, run_course
 
     pd = load_controllers()[0]
-    config = CompareConfig(episodes=2, course=(("walking", 3.0), ("stairs_up", 8.0)))
+    config = CompareConfig(episodes=2, hop_s=None, course=(("walking", 3.0), ("stairs_up", 8.0)))
     entry = run_course(pd, config)
     assert entry["controller"] == "pd" and entry["episodes"] == 2
     assert entry["falls_by_section"] == [0, 2] and entry["fell"] == 2 and entry["finished"] == 0
