@@ -1,13 +1,12 @@
 """The bundled policies load with the installed Stable-Baselines3 and do what the docs say."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 from PIL import Image
 
 from exo2d import gait
+from helpers import exo2d_cli
 from exo2d.policies import BUNDLED, STUDENTS, bundled_dir, load_policy
 
 pytestmark = pytest.mark.slow  # 5 episodes of 20 s per bundled policy
@@ -61,8 +60,7 @@ def test_case_report_policy_balances_the_whole_episode():
 
 def test_demo_writes_a_gif_of_the_bundled_walker(tmp_path):
     out = tmp_path / "demo.gif"
-    result = subprocess.run([sys.executable, "-m", "exo2d", "demo", "--out", str(out), "--seconds", "2"],
-                            capture_output=True, text=True, timeout=300)
+    result = exo2d_cli("demo", "--out", str(out), "--seconds", "2")
     assert result.returncode == 0, result.stderr
     with Image.open(out) as gif:
         assert gif.n_frames == 61

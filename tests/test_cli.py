@@ -1,4 +1,4 @@
-"""The ``exo2d`` command, run as a user runs it."""
+"""The ``exo2d`` command, run as a user runs it (its ``main``: arguments in, exit status and output out)."""
 
 import json
 import subprocess
@@ -11,10 +11,10 @@ from PIL import Image
 
 import exo2d
 from exo2d.cli import main
+from helpers import exo2d_cli
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=300)
+run = exo2d_cli  # the command in this process (tests/helpers.py); tests of the process itself spawn one
 
 
 def test_version():
@@ -180,20 +180,16 @@ def test_an_output_path_that_cannot_be_written_is_refused_before_the_work(tmp_pa
 
 
 @pytest.mark.slow  # four CLI runs, two of them 20 s rollouts
-def test_the_fast_path_copies_the_bundled_result_of_a_training(tmp_path):
-    import os
-
+def test_the_fast_path_copies_the_bundled_result_of_a_training(tmp_path, monkeypatch):
     out = tmp_path / "runs" / "case-report"
-    env = {**os.environ, "EXO2D_FAST": "1"}
-    result = subprocess.run([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--out", str(out)],
-                            capture_output=True, text=True, timeout=300, env=env)
+    monkeypatch.setenv("EXO2D_FAST", "1")
+    result = run("train", "--preset", "case-report", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert "EXO2D_FAST=1: copied the bundled 'case-report' policy" in result.stdout
     ours = json.loads(run("evaluate", str(out), "--episodes", "1", "--json").stdout)
     bundled = json.loads(run("evaluate", "case-report", "--episodes", "1", "--json").stdout)
     assert ours == bundled
-    again = subprocess.run([sys.executable, "-m", "exo2d", "train", "--preset", "case-report", "--out", str(out)],
-                           capture_output=True, text=True, timeout=300, env=env)
+    again = run("train", "--preset", "case-report", "--out", str(out))
     assert again.returncode == 2 and "already holds a trained policy" in again.stderr  # never over a run
 
 

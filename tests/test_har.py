@@ -2,8 +2,6 @@
 
 import csv
 import json
-import subprocess
-import sys
 
 from dataclasses import asdict
 
@@ -12,6 +10,7 @@ import pytest
 
 from exo2d import har
 from exo2d.errors import Exo2DError
+from helpers import exo2d_cli
 from exo2d.imu import make_dataset
 
 FAST = har.ClassifierConfig(svm_gammas=(0.01, 0.1), svm_cs=(1.0, 10.0), cv_folds=3, rf_trees=20)
@@ -383,7 +382,7 @@ def test_sample_data_looks_like_an_imu(tmp_path):
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "exo2d", "har", *args], capture_output=True, text=True, timeout=600)
+    return exo2d_cli("har", *args)  # the command in this process (tests/helpers.py)
 
 
 @pytest.mark.slow

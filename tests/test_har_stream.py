@@ -1,12 +1,11 @@
 """Streaming HAR: labels every hop from the latest window, the vote, the label delay, the sweep's columns."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from exo2d import har, har_stream
+from helpers import exo2d_cli
 from exo2d.errors import Exo2DError
 from exo2d.imu import make_dataset, schedule_recording
 
@@ -125,12 +124,10 @@ def test_the_sweep_table_gains_the_delay_columns(sample):
 @pytest.mark.slow
 def test_har_sweep_cli_prints_the_delay_column(tmp_path):
     make_dataset(tmp_path, subjects=3, seed=1, seconds=8.0)
-    result = subprocess.run([sys.executable, "-m", "exo2d", "har", "sweep", str(tmp_path), "--windows", "32",
-                             "--classifier", "rf", "--hop", "0.25"], capture_output=True, text=True)
+    result = exo2d_cli("har", "sweep", str(tmp_path), "--windows", "32", "--classifier", "rf", "--hop", "0.25")
     assert result.returncode == 0, result.stderr
     assert "label delay (s)" in result.stdout
-    bad = subprocess.run([sys.executable, "-m", "exo2d", "har", "sweep", str(tmp_path), "--votes", "0"],
-                         capture_output=True, text=True)
+    bad = exo2d_cli("har", "sweep", str(tmp_path), "--votes", "0")
     assert bad.returncode == 2 and "votes" in bad.stderr and "Traceback" not in bad.stderr
 
 

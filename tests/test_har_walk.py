@@ -4,8 +4,6 @@ compare."""
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pymunk
@@ -15,6 +13,7 @@ from exo2d.activity import ACTIVITIES, ActivityConfig, activity_of_label
 from exo2d.baseline import PDConfig, PDWalker, pd_env_options
 from exo2d.env import EnvConfig, Exo2DEnv, mirrored_name, observation_names
 from exo2d.errors import Exo2DError
+from helpers import exo2d_cli
 from exo2d.har_reward import (HARRewardConfig, grounded_span, har_reward_terms, metabolic_proxy, stability_margin_cm,
                               support_base, zero_moment_point)
 from exo2d.policies import load_policy
@@ -513,8 +512,7 @@ def test_the_pd_baseline_needs_a_gait_clock():
 # -- the commands -------------------------------------------------------------------------------
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=600)
+run = exo2d_cli  # the command in this process (tests/helpers.py)
 
 
 @pytest.mark.slow

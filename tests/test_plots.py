@@ -1,12 +1,11 @@
 """Gait-lab figures: the normal band, gait cycles from real rollouts, the PNGs, and `exo2d plot`."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from exo2d import plots
+from helpers import exo2d_cli
 from exo2d.errors import Exo2DError
 from exo2d.policies import load_policy
 from exo2d.rollout import roll_out, run_episode
@@ -68,11 +67,9 @@ def test_an_episode_without_a_gait_cycle_is_refused_by_name(tmp_path):
 @pytest.mark.slow
 def test_exo2d_plot_writes_the_figure_or_says_why_not(tmp_path):
     out = tmp_path / "gait.png"
-    run = subprocess.run([sys.executable, "-m", "exo2d", "plot", "gait", "walk", "--out", str(out), "--seconds", "4"],
-                         capture_output=True, text=True, timeout=300)
+    run = exo2d_cli("plot", "gait", "walk", "--out", str(out), "--seconds", "4")
     assert run.returncode == 0, run.stderr
     assert out.read_bytes().startswith(PNG) and "wrote" in run.stdout
-    bad = subprocess.run([sys.executable, "-m", "exo2d", "plot", "gait", "zero", "--out", str(tmp_path / "z.png"),
-                          "--seconds", "1"], capture_output=True, text=True, timeout=300)
+    bad = exo2d_cli("plot", "gait", "zero", "--out", str(tmp_path / "z.png"), "--seconds", "1")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "no complete gait cycle" in bad.stderr
     assert not (tmp_path / "z.png").exists()

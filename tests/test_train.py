@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from exo2d.errors import Exo2DError
+from helpers import exo2d_cli
 from exo2d.policies import load_policy
 from exo2d.presets import PPOConfig, Preset, get_preset
 from exo2d.train import train
@@ -145,9 +146,7 @@ def test_a_model_for_another_env_is_refused(tmp_path, trained):
 
 def test_evaluate_json_matches_a_hand_rollout(trained):
     folder, _ = trained
-    result = subprocess.run([sys.executable, "-m", "exo2d", "evaluate", str(folder), "--episodes", "2", "--seconds",
-                             "2",
-                             "--seed", "5", "--json"], capture_output=True, text=True, timeout=300)
+    result = exo2d_cli("evaluate", str(folder), "--episodes", "2", "--seconds", "2", "--seed", "5", "--json")
     assert result.returncode == 0, result.stderr
     scores = json.loads(result.stdout)
     for key in ("mean_distance_m", "mean_speed_mps", "fall_rate", "mean_episode_s", "reward_terms",
@@ -178,13 +177,11 @@ def test_evaluate_json_matches_a_hand_rollout(trained):
 def test_render_and_evaluate_cli_with_a_trained_folder(tmp_path, trained):
     folder, _ = trained
     out = tmp_path / "walk.gif"
-    result = subprocess.run([sys.executable, "-m", "exo2d", "render", str(folder), "--seconds", "1", "--out", str(out)],
-                            capture_output=True, text=True, timeout=300)
+    result = exo2d_cli("render", str(folder), "--seconds", "1", "--out", str(out))
     assert result.returncode == 0, result.stderr
     with Image.open(out) as gif:
         assert gif.n_frames >= 2
-    result = subprocess.run([sys.executable, "-m", "exo2d", "evaluate", str(tmp_path / "nothing")],
-                            capture_output=True, text=True)
+    result = exo2d_cli("evaluate", str(tmp_path / "nothing"))
     assert result.returncode == 2 and result.stderr.startswith("exo2d: error:") and "Traceback" not in result.stderr
 
 
@@ -414,8 +411,7 @@ def test_training_another_body_saves_it_with_the_moved_reward_targets(tmp_path):
     assert policy.env_config.reward.knee_target == pytest.approx(-small.thigh_length)
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=600)
+run_cli = exo2d_cli  # the command in this process (tests/helpers.py)
 
 
 def test_fewer_envs_than_the_preset_shrink_its_minibatch_to_the_rollout(tmp_path):
