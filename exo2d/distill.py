@@ -382,6 +382,10 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
                                _blind_policy(start, seen_names, student_env.residual_range_rad))
     normalize = normalizer.normalize_obs
     actor = list(student.mlp_extractor.policy_net.parameters()) + list(student.action_net.parameters())
+    # One thread, as exo2d.train: the networks are small (faster so, and much faster beside another run), and
+    # the experts' actions and the fit then come out the same on a machine of any core count: same seed, same
+    # student. (Torch's default, a thread per core, splits the sums differently on another machine.)
+    torch.set_num_threads(1)
     optimizer = torch.optim.Adam(actor, lr=config.learning_rate)
     generator = torch.Generator().manual_seed(config.seed)
     # The rollouts: the told env (the experts act by its label) without its training-only endings (speed line,
@@ -453,6 +457,7 @@ def distill(experts: Mapping[str, Union[str, Path]], env_config: Any, out: Union
                          f"({time.perf_counter() - collected:.0f} s)")
     env.close()
     record = {"experts": {label: str(source) for label, source in experts.items()}, "start_from": str(start_from),
-              "config": dataclasses.asdict(config), "iterations": log, "interrupted": stop.requested}
+              "config": dataclasses.asdict(config), "iterations": log, "interrupted": stop.requested,
+              "torch_threads": torch.get_num_threads()}
     _write_student(folder, start, student, normalizer, student_env, record)
     return DistillResult(folder=folder, iterations=log, interrupted=stop.requested)

@@ -77,8 +77,11 @@ def test_the_student_learns_to_act_as_its_expert_and_is_written_as_a_training_fo
     assert env_config_from_dict(info["env"]) == env_config
     with pytest.raises(Exo2DError, match="distilled policy, not a PPO run to resume"):
         train("har-walk", tmp_path / "student", steps=1024, resume=True, progress_bar=False)
-    # the same seed, the same student
+    # the same seed, the same student, whatever threads torch was left with (it runs on one, as train does)
+    assert info["distillation"]["torch_threads"] == 1
+    torch.set_num_threads(2)
     again = distill(experts, env_config, tmp_path / "again", start_from=start, config=config)
+    assert torch.get_num_threads() == 1
     assert again.iterations[1]["loss"] == result.iterations[1]["loss"]
     same = load_policy(tmp_path / "again").model.policy.state_dict()
     for name, value in student.model.policy.state_dict().items():
