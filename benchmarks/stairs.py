@@ -48,11 +48,13 @@ base only where there is ground).
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
 from exo2d.compare import (COMPARE_ACTIVITIES, CompareConfig, _episode_metrics, _evaluation_config, _run,
                            policy_controller)
+from exo2d.errors import Exo2DError
 from exo2d.gait import gait_stats
 from exo2d.policies import har_model_path, load_policy
 
@@ -260,4 +262,7 @@ def _walk_in(controller, row, lead, seconds, config, legs=(), label_delay_s=0.0)
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except Exo2DError as exc:  # our own error in one line (e.g. a lead of another body); a bug keeps its traceback
+        sys.exit(f"stairs.py: {str(exc).splitlines()[0]}")

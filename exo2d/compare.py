@@ -165,8 +165,9 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     terrain = dataclasses.asdict(terrain) if dataclasses.is_dataclass(terrain) else dict(terrain)
     terrain.update(step_rise_m=config.stair_rise_m, step_run_m=config.stair_run_m,
                    slope_deg=-config.slope_deg if activity == "slope_down" else config.slope_deg)
-    # The controller's gait modes (ActivityConfig.gaits) and ankle stops (ankle_ranges) go with it, and how fast a
-    # new mode blends in.
+    # The controller's gait modes (ActivityConfig.gaits) and ankle stops (ankle_ranges) go with it, how fast a
+    # new mode blends in, and the activities it was trained to be told (choices: a HAR label of another leaves it
+    # told what it was, exo2d.har_loop.HARInTheLoop's modes).
     own = values.get("activity", {})
     own = dataclasses.asdict(own) if isinstance(own, ActivityConfig) else dict(own)
     modes = tuple(own.get("gaits", ()))
@@ -174,6 +175,7 @@ def _evaluation_config(values: Dict[str, Any], activity: str, told: bool, second
     blend = own.get("mode_blend_s", ActivityConfig.mode_blend_s)
     env = env_config_from_dict({**values, "terrain": terrain, "measure_effort": True, "max_episode_seconds": seconds,
                                 "activity": ActivityConfig(activity=ENV_ACTIVITY.get(activity, activity),
+                                                           choices=tuple(own.get("choices", ActivityConfig.choices)),
                                                            in_observation=told, gaits=modes,
                                                            ankle_ranges=ankles, mode_blend_s=blend,
                                                            terrain_lead_m=config.terrain_lead_m)})

@@ -18,12 +18,12 @@ Before the first window is complete the policy is told ``initial_label``
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import gymnasium as gym
 import numpy as np
 
-from .activity import activity_of_label
+from .activity import ACTIVITIES, activity_of_label
 from .errors import Exo2DError
 
 LABEL_SOURCES = ("har", "truth", "none")
@@ -59,6 +59,10 @@ class HARInTheLoop(gym.Wrapper):
             ``hop_s`` and tell the policy the vote of the last ``votes`` labels
             (``exo2d.har_stream.StreamingClassifier``). Without it (the default), one label
             per window at the model's own overlap (every 1.28 s for the bundled model).
+        modes: the activities the policy has a mode for, i.e. was trained to be told (default: the env's
+            ``ActivityConfig.choices``). A label of any other activity (the HAR model's sit-to-stand labels, for a
+            policy that walks, climbs and descends) leaves the policy told what it was told before, as an
+            exoskeleton's mode switch ignores a mode it does not have; the events keep the HAR model's label.
 
     ``info`` gains ``true_activity``, ``told_activity`` and ``har_events`` (the
     windows classified during that step, as ``LabelEvent``s). The episode is
@@ -66,11 +70,15 @@ class HARInTheLoop(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, recording: Any, har_model: Any = None, labels: str = "har",
-                 initial_label: str = "walk", stream: Any = None) -> None:
+                 initial_label: str = "walk", stream: Any = None, modes: Optional[Sequence[str]] = None) -> None:
         super().__init__(env)
         base = env.unwrapped
         if not getattr(base.config, "activity", None) or not base.config.activity.enabled:
             raise Exo2DError("HARInTheLoop needs an env made with activity=ActivityConfig(activity=...)")
+        self.modes = tuple(base.config.activity.choices if modes is None else modes)
+        unknown = sorted(set(self.modes) - set(ACTIVITIES))
+        if not self.modes or unknown:
+            raise Exo2DError(f"modes must name one or more of {', '.join(ACTIVITIES)}, got {list(self.modes)!r}")
         if labels not in LABEL_SOURCES:
             raise Exo2DError(f"labels must be one of {', '.join(LABEL_SOURCES)}, got {labels!r}")
         if recording.activities is None:
@@ -103,7 +111,9 @@ class HARInTheLoop(gym.Wrapper):
         return int(np.searchsorted(self._times, t + 1e-9, side="right")) - 1
 
     def reset(self, **kwargs: Any) -> Tuple[np.ndarray, Dict[str, Any]]:
-        self._told = self._true[0] if self.labels == "truth" else self.initial_label
+        self._told = self.initial_label
+        if self.labels == "truth":
+            self._told = self._mode(self._true[0])
         self._true_now = self._true[0]
         self._next_window = 0  # index of the next window to classify
         self._next_sample = 0  # index of the next sample to stream
@@ -133,7 +143,7 @@ class HARInTheLoop(gym.Wrapper):
                     start = self._next_sample - self._window + 1
                     self._new_events.append(LabelEvent(t, float(self._times[start]), label,
                                                        str(self.recording.activities[self._next_sample])))
-                    self._told = activity_of_label(label)
+                    self._told = self._mode(label)
                 self._next_sample += 1
         elif self.labels == "har":
             while self._next_window * self._step + self._window - 1 <= index:
@@ -142,11 +152,16 @@ class HARInTheLoop(gym.Wrapper):
                 predicted = str(self.har_model.predict_windows(self.recording.signals[start:last + 1])[0])
                 self._new_events.append(LabelEvent(t, float(self._times[start]), predicted,
                                                    str(self.recording.activities[last])))
-                self._told = activity_of_label(predicted)
+                self._told = self._mode(predicted)
                 self._next_window += 1
         elif self.labels == "truth":
-            self._told = self._true_now
+            self._told = self._mode(self._true_now)
         return self._true_now, self._told
+
+    def _mode(self, label: str) -> str:
+        """What the policy is told on ``label``: its activity if the policy has a mode for it, else what it was told."""
+        activity = activity_of_label(label)
+        return activity if activity in self.modes else self._told
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         self._new_events = []

@@ -451,6 +451,45 @@ def test_a_label_appears_exactly_when_its_window_completes(har_model):
     assert env.unwrapped.activity == "stairs_up" and env.unwrapped.course.kind == "stairs_up"
 
 
+@pytest.mark.slow  # three episodes of 9 s
+def test_a_label_the_policy_has_no_mode_for_leaves_it_told_what_it_was():
+    """A sit-to-stand label for a policy trained on walk, stairs and slopes (its ActivityConfig.choices): the mode
+    switch keeps the last mode; the events keep the HAR model's label. With a mode for it, it is told."""
+    from exo2d.har import HARModel
+    from exo2d.har_loop import HARInTheLoop
+    from exo2d.har_stream import StreamConfig
+    from exo2d.imu import schedule_recording
+    from exo2d.policies import bundled_har_model
+
+    recording = schedule_recording((("walking", 3.0), ("sitting_down", 3.0), ("stairs_up", 3.0)), subject=8, seed=2)
+    still = dict(max_episode_seconds=9.0, fall_height=-5.0, fall_tilt_deg=179.0)  # nothing ends it early
+
+    def told(labels, modes=None, har_model=None, stream=None):
+        env = HARInTheLoop(Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk"), **still)), recording,
+                           har_model, labels=labels, modes=modes, stream=stream)
+        env.reset(seed=0)
+        seen = []
+        while True:
+            _, _, terminated, truncated, info = env.step(np.zeros(6))
+            seen.append((info["time"], info["true_activity"], info["told_activity"]))
+            if terminated or truncated:
+                return seen, env.events
+
+    seen, _ = told("truth")  # the env's choices: walk, stairs up and down, slope
+    assert {t for _, true, t in seen if true == "stand"} == {"walk"}
+    assert seen[-1][2] == "stairs_up" and "stand" not in {t for _, _, t in seen}
+    seen, _ = told("truth", modes=ActivityConfig.choices + ("stand",))
+    assert {t for _, true, t in seen if true == "stand"} == {"stand"}
+    streamed, events = told("har", har_model=HARModel.load(bundled_har_model("svm-stream")),
+                            stream=StreamConfig(hop_s=0.2, votes=3))
+    assert any(activity_of_label(e.predicted) == "stand" for e in events)  # the HAR model says so ...
+    assert "stand" not in {t for _, _, t in streamed}                      # ... and the policy is not told it
+    assert streamed[-1][2] == "stairs_up"
+    with pytest.raises(Exo2DError, match="modes must name one or more of"):
+        HARInTheLoop(Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="walk"))), recording, None,
+                     labels="truth", modes=("sitting",))
+
+
 def test_a_streamed_label_comes_every_hop_and_is_the_streaming_classifiers(har_model):
     from exo2d.har_loop import HARInTheLoop
     from exo2d.har_stream import StreamConfig, stream
