@@ -66,10 +66,10 @@ def test_demo_writes_a_gif_of_the_bundled_walker(tmp_path):
         assert gif.n_frames == 61
 
 
-def test_the_bundled_stairs_policies_climb_and_the_told_one_gets_further_down():
+def test_the_bundled_stairs_policies_climb_and_only_the_told_one_goes_down():
     """Real physics and the shipped streaming SVM, on exo2d compare's 15 cm stairs (its rows' first 5 episodes):
-    told or not, the stairs students climb; not told, stairs-blind falls early in every descent, and the label
-    takes stairs further down (tutorial 5's table)."""
+    told or not, the stairs students climb; not told, stairs-blind falls early in every descent, and told, stairs
+    goes down without falling (tutorial 5's table)."""
     import numpy as np
 
     from exo2d.compare import CompareConfig, _episode_metrics, _har_model_or_bundled, _run, load_controllers, \
@@ -91,5 +91,7 @@ def test_the_bundled_stairs_policies_climb_and_the_told_one_gets_further_down():
         assert sum(e["fell"] for e in runs[name, "stairs_up"]) <= 1
         assert min(e["distance_m"] for e in runs[name, "stairs_up"]) > 3.0
     assert all(e["fell"] and e["distance_m"] < 2.5 for e in runs["rl", "stairs_down"])
+    # told, it goes down at its own slower pace (about 0.35 m/s, the ankle opened by its mode) and stays up
+    assert sum(e["fell"] for e in runs["har-rl", "stairs_down"]) <= 1
     down = {name: np.mean([e["distance_m"] for e in runs[name, "stairs_down"]]) for name in ("rl", "har-rl")}
-    assert down["har-rl"] > 2 * down["rl"]
+    assert down["har-rl"] > down["rl"] + 1.0 and min(e["distance_m"] for e in runs["har-rl", "stairs_down"]) > 2.5
