@@ -232,7 +232,7 @@ def test_each_kept_expert_loads_and_acts_on_its_own_terrain(kept):
     else:
         assert policy.steps >= 450_000
     row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down", "walked": "stairs_down",
-           "student": "stairs_down", "rl": "stairs_down"}[folder.split("-")[0]]
+           "student": "stairs_down", "rl": "stairs_down", "ankle": "stairs_down"}[folder.split("-")[0]]
     env = Exo2DEnv(config=row_config(policy, row))
     obs, _ = env.reset(seed=0)
     action = policy(obs)
