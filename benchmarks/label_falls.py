@@ -1,6 +1,6 @@
 """Which falls of a compare row came after a wrong HAR label: the labels told before each fall.
 
-Run: python benchmarks/label_falls.py STUDENT [--rows stairs_down,stairs_up] [--episodes 60] [--seed 2000]
+Run: python benchmarks/label_falls.py STUDENT [--rows stairs_down,stairs_up] [--episodes 60] [--seed 2000] [--votes 3]
 
 Each episode is a row of ``exo2d compare`` (its env, its IMU recording, the streamed ``svm-stream`` label). For
 every episode that fell it looks at the HAR model's labels of the 2 s before the fall that were neither "walk" nor
@@ -29,9 +29,11 @@ def main() -> None:
     parser.add_argument("--rows", default="stairs_down,stairs_up", help="compare rows (default: both stairs)")
     parser.add_argument("--episodes", type=int, default=60)
     parser.add_argument("--seed", type=int, default=2000, help="first env seed (default 2000: not the compare's)")
+    parser.add_argument("--votes", type=int, default=CompareConfig.votes,
+                        help=f"the streamed label is the majority of the last N (default {CompareConfig.votes})")
     parser.add_argument("--each", action="store_true", help="print every episode")
     args = parser.parse_args()
-    config = CompareConfig(episodes=args.episodes, seed=args.seed)
+    config = CompareConfig(episodes=args.episodes, seed=args.seed, votes=args.votes)
     har = HARModel.load(har_model_path("svm-stream"))
     controller = policy_controller("har-rl", load_policy(args.model))
     for activity in args.rows.split(","):
