@@ -7,8 +7,8 @@ for a new interpreter and a fresh import of torch and Stable-Baselines3 (about 3
 each of the suite's many CLI calls. A programming error is not turned into an exit status here: it raises,
 with its traceback, and fails the test.
 
-Tests whose point is the process itself keep ``exo2d_subprocess``: what ``import exo2d`` and ``--help`` pull
-in, Ctrl-C and SIGTERM, the installed console script.
+Tests whose point is the process itself still start one (``subprocess``): what ``import exo2d`` and
+``--help`` pull in, Ctrl-C and SIGTERM, the installed wheel.
 """
 
 from __future__ import annotations
@@ -32,8 +32,3 @@ def exo2d_cli(*args: str) -> subprocess.CompletedProcess:
             if isinstance(exc.code, str):
                 print(exc.code, file=sys.stderr)
     return subprocess.CompletedProcess(["exo2d", *args], status or 0, stdout.getvalue(), stderr.getvalue())
-
-
-def exo2d_subprocess(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    """``python -m exo2d ARGS...`` in a new process (for what needs one)."""
-    return subprocess.run([sys.executable, "-m", "exo2d", *args], capture_output=True, text=True, timeout=timeout)
