@@ -1,7 +1,7 @@
 """Why a policy falls in ``exo2d compare``'s adaptation test: told the truth or the HAR label, the stairs near or far.
 
     python benchmarks/adaptation.py MODEL [--labels truth,har] [--leads 0.3,1.5] [--episodes 10]
-        [--har HAR_MODEL] [--hop 0.2] [--walk-s 8] [--after-s 12] [--seed 1000]
+        [--har HAR_MODEL] [--hop 0.2] [--walk-s 8] [--after-s 12] [--seed 1000] [--walk WALK]
 
 MODEL walks the compare's adaptation test (``--walk-s`` of walking, then stairs up for ``--after-s``; the IMU
 schedule of episode k by subject 7 + k, env seed ``--seed`` + k, as ``exo2d compare`` runs it) once for each
@@ -11,6 +11,10 @@ and each of ``--labels``: ``har`` tells it what the HAR model recognises, stream
 Per cell it prints the falls, the walker's speed over the second before the change, when the label said
 stairs up (median after the change), when the falls came (after the change), and whether the label changed
 again after it first said stairs up (a flickering label switches the mode back and forth).
+
+With ``--walk WALK``, MODEL is a stairs-up expert and the controller is two experts switched by the label: WALK
+acts while the label says anything but stairs up, MODEL while it says stairs up (in MODEL's env, its modes). It is
+what a student distilled from the two would do at best, measured before spending a distillation on them.
 """
 
 from __future__ import annotations
@@ -25,6 +29,21 @@ from exo2d.errors import Exo2DError
 from exo2d.har import HARModel
 from exo2d.imu import schedule_recording
 from exo2d.policies import har_model_path, load_policy
+
+
+class LabelSwitch:
+    """Two experts as one controller: ``climber`` while the observation's label is stairs up, ``walk`` otherwise."""
+
+    def __init__(self, walk, climber) -> None:
+        from exo2d.env import observation_names
+
+        self.env_config = climber.env_config
+        self.walk = load_policy(walk.folder, env_config=climber.env_config)  # checks the two layouts agree
+        self.climber = climber
+        self.stairs_up = observation_names(climber.env_config).index("activity_stairs_up")
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.climber(obs) if obs[self.stairs_up] > 0.5 else self.walk(obs)
 
 
 def cell(controller, config: CompareConfig, har, labels: str) -> dict:
@@ -62,19 +81,25 @@ def main(argv=None) -> int:
     parser.add_argument("--walk-s", type=float, default=8.0, help="seconds of walking before the change")
     parser.add_argument("--after-s", type=float, default=12.0, help="seconds of stairs up after it")
     parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--walk", metavar="WALK", help="MODEL is a stairs-up expert, WALK the walk expert: the "
+                        "controller switches between them by the label")
     args = parser.parse_args(argv)
     labels = [name.strip() for name in args.labels.split(",") if name.strip()]
     if not labels or any(name not in ("truth", "har") for name in labels):
         parser.error(f"--labels: expected some of truth, har, got {args.labels!r}")
     try:
         leads = [float(lead) for lead in args.leads.split(",")]
+    except ValueError as exc:
+        parser.error(f"--leads: expected numbers, got {args.leads!r} ({exc})")
+    try:
         configs = [CompareConfig(episodes=args.episodes, seed=args.seed, hop_s=args.hop, terrain_lead_m=lead,
                                  adaptation_schedule=(("walking", args.walk_s), ("stairs_up", args.after_s)))
                    for lead in leads]
-        controller = policy_controller("har-rl", load_policy(args.model))
+        policy = load_policy(args.model)
+        if args.walk:
+            policy = LabelSwitch(load_policy(args.walk), policy)
+        controller = policy_controller("har-rl", policy)
         har = HARModel.load(har_model_path(args.har or default_har_model(configs[0])))
-    except ValueError as exc:
-        parser.error(f"--leads: expected numbers, got {args.leads!r} ({exc})")
     except Exo2DError as exc:
         print(f"adaptation.py: {exc}", file=sys.stderr)
         return 2
@@ -82,7 +107,8 @@ def main(argv=None) -> int:
     def spread(values) -> str:
         return (f"{np.median(values):.2f} s ({min(values):.2f}-{max(values):.2f})" if values else "-")
 
-    print(f"{args.model}: walking {args.walk_s:g} s, then stairs up {args.after_s:g} s; {args.episodes} episodes "
+    who = f"{args.walk} switched to {args.model} by the label" if args.walk else args.model
+    print(f"{who}: walking {args.walk_s:g} s, then stairs up {args.after_s:g} s; {args.episodes} episodes "
           f"from seed {args.seed}")
     for config in configs:
         for source in labels:

@@ -401,3 +401,28 @@ def test_a_blind_stage_trains_from_the_blind_student_and_resumes(capsys, tmp_pat
     assert policy.steps == 4096 and not policy.env_config.activity.in_observation
     assert blind.main([*args, "--steps", "8192"]) == 0  # run again with more: it resumes
     assert load_policy(folder).steps == 8192
+
+
+def test_adaptation_switches_two_experts_by_the_label(capsys):
+    adaptation = _script("adaptation")
+    from exo2d.policies import load_policy
+
+    walk, climber = (load_policy(BENCHMARKS / "experts" / "seed0" / name) for name in ("slope", "up-9"))
+    switch = adaptation.LabelSwitch(walk, climber)
+    env = climber.make_env()
+    obs, _ = env.reset(seed=3)
+    told_walk, told_up = obs.copy(), obs.copy()
+    told_walk[36:41], told_up[36:41] = [1, 0, 0, 0, 0], [0, 1, 0, 0, 0]
+    assert np.allclose(switch(told_up), climber(told_up)) and np.allclose(switch(told_walk), walk(told_walk))
+    assert not np.allclose(switch(told_walk), climber(told_walk))  # the two experts do differ there
+    up, slope = (str(BENCHMARKS / "experts" / "seed0" / name) for name in ("up-9", "slope"))
+    assert adaptation.main([up, "--walk", slope,
+                            "--episodes", "1", "--walk-s", "2", "--after-s", "1", "--leads", "0.3",
+                            "--labels", "truth"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith(f"{slope} switched to {up} by the label")
+    assert out[1].startswith("stairs 0.3 m ahead, told the true activity: falls ")
+    # a walk that cannot read the climber's observation: one line, no traceback
+    assert adaptation.main([up, "--walk", "stairs-blind", "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("adaptation.py: ") and "stairs" in err and len(err.splitlines()) == 1
