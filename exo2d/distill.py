@@ -132,9 +132,11 @@ def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: 
         theirs, ours = getattr(trained, name), getattr(env_config, name)
         if name == "gait":  # its reward weights change what the expert learnt, not what its actions do
             theirs, ours = gait_controls(theirs), gait_controls(ours)
-        if name == "body":  # the body as its label leaves it: the ankle stops a mode sets (ActivityConfig.ankle_ranges)
+        if name == "body":  # each body as its label leaves it: the ankle stops a mode sets (ActivityConfig.ankle_ranges)
             ours = dataclasses.replace(ours, ankle_range_deg=env_config.activity.ankle_range_of(label,
                                                                                                 ours.ankle_range_deg))
+            theirs = dataclasses.replace(theirs, ankle_range_deg=trained.activity.ankle_range_of(
+                label, theirs.ankle_range_deg))
         if theirs != ours:
             raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) was trained with another {name} than "
                              f"this env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")
@@ -293,7 +295,8 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     blends in (``ActivityConfig.mode_blend_s``): that of experts trained walked in with a short blend.
     ``first_label_s`` (``ActivityConfig.first_label_s``): each episode starts told "walk" for this long, as in
     ``exo2d compare`` before the HAR model's first window is in; the walk expert teaches until then.
-    ``ankle_modes``: an expert whose body's ankle range differs from the walk expert's brings it as its label's
+    ``ankle_modes``: an expert whose ankle range under its label (its body's, or its own ``ankle_ranges`` entry for
+    that label) differs from the walk expert's brings it as its label's
     ankle stops (``ActivityConfig.ankle_ranges``), as an exoskeleton's mode may set them; else such an expert is
     refused (``check_expert``: another body)."""
     from .policies import PRESET_FILE, resolve
@@ -317,7 +320,8 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     ankles = []
     walk_ankle = env_config_from_dict(values).body.ankle_range_deg
     for label in names[1:] if ankle_modes else ():
-        theirs = env_config_from_dict(trained_env(experts[label])).body.ankle_range_deg
+        expert = env_config_from_dict(trained_env(experts[label]))  # its ankle as its own label's mode leaves it
+        theirs = expert.activity.ankle_range_of(label, expert.body.ankle_range_deg)
         if tuple(theirs) != tuple(walk_ankle):
             ankles.append([label, list(theirs)])
     if not (isinstance(period_s, (int, float)) and period_s >= 0):

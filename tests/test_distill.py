@@ -204,6 +204,18 @@ def test_an_expert_on_another_ankle_range_is_refused_or_brings_it_as_its_labels_
     with pytest.raises(Exo2DError, match=r"stairs_up expert .* another body"):  # its label keeps the body's stops
         check_expert("stairs_up", load_policy(str(descender)), moded)
     assert blind_student_env(moded).activity.ankle_ranges == ()  # nothing tells a blind student the label
+    # a descender trained in the ankle-mode env itself (the body's 20 degrees, 30 while told stairs down) brings
+    # the same mode, and is checked as the body its label leaves it
+    in_mode = tmp_path / "in-mode"
+    shutil.copytree(load_policy("har-walk").folder, in_mode)
+    preset = json.loads((in_mode / PRESET_FILE).read_text())
+    preset.get("env", preset)["activity"]["ankle_ranges"] = [["stairs_down", [-50.0, 30.0]]]
+    (in_mode / PRESET_FILE).write_text(json.dumps(preset))
+    also = mixed_env(dict(experts, stairs_down=str(in_mode)), ankle_modes=True)
+    assert also.activity.ankle_ranges == moded.activity.ankle_ranges and also.body == plain.body
+    check_expert("stairs_down", load_policy(str(in_mode)), also)
+    with pytest.raises(Exo2DError, match=r"stairs_down expert .* another body"):  # not in the plain body
+        check_expert("stairs_down", load_policy(str(in_mode)), plain)
 
 
 KEPT = Path(__file__).resolve().parents[1] / "benchmarks" / "experts" / "seed1"
