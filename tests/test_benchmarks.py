@@ -2,6 +2,7 @@
 
 import dataclasses
 import importlib.util
+import re
 import shlex
 import sys
 from pathlib import Path
@@ -226,13 +227,13 @@ def test_each_kept_expert_loads_and_acts_on_its_own_terrain(kept):
 
     seed, *_, folder = kept.split("/")  # seed0/down-5, or seed0/ankle30/down-2 (the wider ankle's stages)
     policy = load_policy(KEPT / kept)  # weights and statistics as plain data: nothing runs when loaded
-    checkpoint = folder.split("-")[-1]  # "down-8-651k": a stage's checkpoint, its steps in its name
-    if checkpoint.endswith("k"):
-        assert round(policy.steps / 1000) == int(checkpoint[:-1])
+    checkpoint = re.fullmatch(r"(\d+)k", folder.split("-")[-1])  # "down-8-651k": a checkpoint, its steps in its name
+    if checkpoint:
+        assert round(policy.steps / 1000) == int(checkpoint[1])
     else:
         assert policy.steps >= 450_000
     row = {"slope": "slope", "up": "stairs_up", "down": "stairs_down", "walked": "stairs_down",
-           "student": "stairs_down", "rl": "stairs_down", "ankle": "stairs_down"}[folder.split("-")[0]]
+           "student": "stairs_down", "rl": "stairs_down", "ankle": "stairs_down", "slow": "walk"}[folder.split("-")[0]]
     env = Exo2DEnv(config=row_config(policy, row))
     obs, _ = env.reset(seed=0)
     action = policy(obs)
