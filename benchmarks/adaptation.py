@@ -32,13 +32,14 @@ from exo2d.policies import har_model_path, load_policy
 
 
 class LabelSwitch:
-    """Two experts as one controller: ``climber`` while the observation's label is stairs up, ``walk`` otherwise."""
+    """Two experts as one controller: ``climber`` while the observation's label is stairs up, the model ``walk``
+    (a folder or bundled name) otherwise."""
 
     def __init__(self, walk, climber) -> None:
         from exo2d.env import observation_names
 
         self.env_config = climber.env_config
-        self.walk = load_policy(walk.folder, env_config=climber.env_config)  # checks the two layouts agree
+        self.walk = load_policy(walk, env_config=climber.env_config)  # checks the two layouts agree
         self.climber = climber
         self.stairs_up = observation_names(climber.env_config).index("activity_stairs_up")
 
@@ -97,7 +98,7 @@ def main(argv=None) -> int:
                    for lead in leads]
         policy = load_policy(args.model)
         if args.walk:
-            policy = LabelSwitch(load_policy(args.walk), policy)
+            policy = LabelSwitch(args.walk, policy)
         controller = policy_controller("har-rl", policy)
         har = HARModel.load(har_model_path(args.har or default_har_model(configs[0])))
     except Exo2DError as exc:

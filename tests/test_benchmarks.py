@@ -409,7 +409,7 @@ def test_adaptation_switches_two_experts_by_the_label(capsys):
     from exo2d.policies import load_policy
 
     walk, climber = (load_policy(BENCHMARKS / "experts" / "seed0" / name) for name in ("slope", "up-9"))
-    switch = adaptation.LabelSwitch(walk, climber)
+    switch = adaptation.LabelSwitch(walk.folder, climber)
     env = climber.make_env()
     obs, _ = env.reset(seed=3)
     told_walk, told_up = obs.copy(), obs.copy()
