@@ -120,6 +120,12 @@ def _activities(env_config: Any) -> List[str]:
     return list(dict.fromkeys(names))
 
 
+def _ankle_under(env_config: Any, label: str) -> Tuple[float, float]:
+    """The ankle's stops in ``env_config`` while told ``label``: its mode's (``ActivityConfig.ankle_ranges``), else
+    the body's."""
+    return env_config.activity.ankle_range_of(label, env_config.body.ankle_range_deg)
+
+
 def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: the {label} expert",
                  ignore: Tuple[str, ...] = ()) -> None:
     """Refuse an expert whose actions would mean something else in the student's env, naming the setting
@@ -133,10 +139,8 @@ def check_expert(label: str, expert: Any, env_config: Any, who: str = "distill: 
         if name == "gait":  # its reward weights change what the expert learnt, not what its actions do
             theirs, ours = gait_controls(theirs), gait_controls(ours)
         if name == "body":  # each body as its label leaves it: the ankle stops a mode sets (ActivityConfig.ankle_ranges)
-            ours = dataclasses.replace(ours, ankle_range_deg=env_config.activity.ankle_range_of(label,
-                                                                                                ours.ankle_range_deg))
-            theirs = dataclasses.replace(theirs, ankle_range_deg=trained.activity.ankle_range_of(
-                label, theirs.ankle_range_deg))
+            ours = dataclasses.replace(ours, ankle_range_deg=_ankle_under(env_config, label))
+            theirs = dataclasses.replace(theirs, ankle_range_deg=_ankle_under(trained, label))
         if theirs != ours:
             raise Exo2DError(f"{who.format(label=label)} ({expert.folder}) was trained with another {name} than "
                              f"this env: {getattr(trained, name)!r} there, {getattr(env_config, name)!r} here")
@@ -320,8 +324,7 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     ankles = []
     walk_ankle = env_config_from_dict(values).body.ankle_range_deg
     for label in names[1:] if ankle_modes else ():
-        expert = env_config_from_dict(trained_env(experts[label]))  # its ankle as its own label's mode leaves it
-        theirs = expert.activity.ankle_range_of(label, expert.body.ankle_range_deg)
+        theirs = _ankle_under(env_config_from_dict(trained_env(experts[label])), label)
         if tuple(theirs) != tuple(walk_ankle):
             ankles.append([label, list(theirs)])
     if not (isinstance(period_s, (int, float)) and period_s >= 0):

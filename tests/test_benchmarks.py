@@ -408,15 +408,15 @@ def test_adaptation_switches_two_experts_by_the_label(capsys):
     adaptation = _script("adaptation")
     from exo2d.policies import load_policy
 
-    walk, climber = (load_policy(BENCHMARKS / "experts" / "seed0" / name) for name in ("slope", "up-9"))
-    switch = adaptation.LabelSwitch(walk.folder, climber)
+    up, slope = (str(BENCHMARKS / "experts" / "seed0" / name) for name in ("up-9", "slope"))
+    walk, climber = load_policy(slope), load_policy(up)
+    switch = adaptation.LabelSwitch(slope, climber)
     env = climber.make_env()
     obs, _ = env.reset(seed=3)
     told_walk, told_up = obs.copy(), obs.copy()
     told_walk[36:41], told_up[36:41] = [1, 0, 0, 0, 0], [0, 1, 0, 0, 0]
     assert np.allclose(switch(told_up), climber(told_up)) and np.allclose(switch(told_walk), walk(told_walk))
     assert not np.allclose(switch(told_walk), climber(told_walk))  # the two experts do differ there
-    up, slope = (str(BENCHMARKS / "experts" / "seed0" / name) for name in ("up-9", "slope"))
     assert adaptation.main([up, "--walk", slope,
                             "--episodes", "1", "--walk-s", "2", "--after-s", "1", "--leads", "0.3",
                             "--labels", "truth"]) == 0
