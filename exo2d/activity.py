@@ -143,6 +143,10 @@ class ActivityConfig:
     """Training: more of the way after the walking run-up, before the handover: (activity, policy, (low, high)
     seconds) legs, each walked by its policy on its activity's ground, told that activity; e.g. ``(("stairs_up",
     CLIMBER, (3, 6)),)`` with the episode's activity "walk" starts it on the landing after a climb."""
+    run_up_walk_on_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 10.0))] = (0.0, 0.0)
+    """(low, high) seconds, drawn each episode, for which the run-up's last walker goes on into the activity's ground,
+    still told "walk" (or the last leg's activity), before the policy in training takes over: a late label spent by
+    the walk, as a controller that follows the label spends it; (0, 0): the handover at the change."""
 
     def __post_init__(self) -> None:
         validate(self)

@@ -8,7 +8,10 @@ flat ground, told "walk", for a time drawn from ``seconds``; then the
 episode's activity begins (its ground laid ``ActivityConfig.terrain_lead_m``
 ahead) and the policy in training takes over from that state, told the
 activity at once or, with a label delay, told "walk" a little longer, as a
-streaming HAR label arrives after the change. The run-up's steps are not the
+streaming HAR label arrives after the change. With ``walk_on_s`` the lead itself
+walks on into the new ground for a while, told "walk", before the handover: what
+a controller that follows a late label does (the walk acts until the label
+comes), so the policy in training takes over where that leaves the walker. The run-up's steps are not the
 episode's: their rewards and their length are left out, but they count
 towards the episode's time limit and its distance.
 
@@ -47,12 +50,16 @@ class RunUp(gym.Wrapper):
             walked by its policy on its activity's ground (laid as ``set_activity`` lays it), told that activity.
             With ``("stairs_up", climber, (3, 6))`` and the episode's activity "walk", the policy in training
             starts on the landing after a climb, as the course's third section does.
+        walk_on_s: (low, high) s drawn each episode for which, after the activity begins (its ground laid), the
+            run-up's last walker (the lead, or the last leg's policy) goes on, still told what it was told, before the
+            handover: the late label spent by the controller it selects. (0, 0): the handover at the change.
     """
 
     def __init__(self, env: gym.Env, lead: Callable[[np.ndarray], np.ndarray],
                  seconds: Tuple[float, float] = (1.5, 4.0), label_delay_s: Tuple[float, float] = (0.0, 0.0),
                  share: float = 1.0,
-                 legs: Sequence[Tuple[str, Callable[[np.ndarray], np.ndarray], Tuple[float, float]]] = ()) -> None:
+                 legs: Sequence[Tuple[str, Callable[[np.ndarray], np.ndarray], Tuple[float, float]]] = (),
+                 walk_on_s: Tuple[float, float] = (0.0, 0.0)) -> None:
         super().__init__(env)
         base = env.unwrapped
         activity = base.config.activity
@@ -67,7 +74,9 @@ class RunUp(gym.Wrapper):
             if not 0 < leg_low <= leg_high:
                 raise Exo2DError(f"RunUp legs: a leg's seconds must be (low, high) with 0 < low <= high, got "
                                  f"{(leg_low, leg_high)!r} for {name!r}")
-        longest = high + sum(leg_high for _, _, (_, leg_high) in legs)
+        if not 0 <= walk_on_s[0] <= walk_on_s[1]:
+            raise Exo2DError(f"RunUp walk_on_s must be (low, high) with 0 <= low <= high, got {walk_on_s!r}")
+        longest = high + sum(leg_high for _, _, (_, leg_high) in legs) + walk_on_s[1]
         if longest >= base.config.max_episode_seconds:
             raise Exo2DError(f"RunUp seconds ({longest:g} s at most, its legs included) must end before the "
                              f"episode's {base.config.max_episode_seconds} s")
@@ -80,6 +89,7 @@ class RunUp(gym.Wrapper):
         self.seconds = (float(low), float(high))
         self.legs = tuple((name, policy, (float(a), float(b))) for name, policy, (a, b) in legs)
         self.label_delay_s = (float(label_delay_s[0]), float(label_delay_s[1]))
+        self.walk_on_s = (float(walk_on_s[0]), float(walk_on_s[1]))
         self.run_up_s = 0.0
         """The last reset's run-up (s)."""
         self.run_up_m = 0.0
@@ -108,17 +118,25 @@ class RunUp(gym.Wrapper):
                     break
                 base.set_activity(name)
                 obs, info, ended = self._follow(policy, base.observation(), info, seconds)
+            if ended:
+                continue
+            episode = activity
+            if episode == "random":
+                choices = base.config.activity.choices
+                episode = choices[int(base.np_random.integers(len(choices)))]
+            told = self.legs[-1][0] if self.legs else "walk"
+            if self.walk_on_s[1] > 0:  # the last walker goes on into the new ground, told what it was told
+                base.set_activity(episode, label=told)
+                walker = self.legs[-1][1] if self.legs else self.lead
+                obs, info, ended = self._follow(walker, base.observation(), info, self.walk_on_s)
             if not ended:
                 self.run_up_s, self.run_up_m = base.time, base.distance
-                if activity == "random":
-                    choices = base.config.activity.choices
-                    activity = choices[int(base.np_random.integers(len(choices)))]
                 delay = float(base.np_random.uniform(*self.label_delay_s)) if self.label_delay_s[1] > 0 else 0.0
                 if delay > 0:  # the label still says what the run-up did last
-                    base.set_activity(activity, label=self.legs[-1][0] if self.legs else "walk")
-                    base.tell_label_at(base.time + delay, activity)
+                    base.set_activity(episode, label=told)
+                    base.tell_label_at(base.time + delay, episode)
                 else:
-                    base.set_activity(activity)
+                    base.set_activity(episode)
                 return base.observation(), info
         raise Exo2DError(f"RunUp: the run-up ended early (a fall) {RUN_UP_TRIES} times in a row: the lead policy"
                          f"{' or a leg' if self.legs else ''} does not walk in this env")
@@ -209,7 +227,7 @@ def load_legs(env_config: Any, legs: Optional[Sequence[Tuple[str, str, Tuple[flo
 
 def run_up_env(env: gym.Env, env_config: Any) -> RunUp:
     """``env`` wrapped in the ``RunUp`` its config asks for (``ActivityConfig.run_up_policy``, ``run_up_s``,
-    ``run_up_label_delay_s``, ``run_up_share``, ``run_up_legs``)."""
+    ``run_up_label_delay_s``, ``run_up_share``, ``run_up_legs``, ``run_up_walk_on_s``)."""
     a = env_config.activity
     return RunUp(env, load_lead(env_config), a.run_up_s, a.run_up_label_delay_s, a.run_up_share,
-                 load_legs(env_config))
+                 load_legs(env_config), a.run_up_walk_on_s)

@@ -10,7 +10,7 @@ from exo2d.env import MEMORY_ENTRIES, Exo2DEnv
 from exo2d.errors import Exo2DError
 from exo2d.policies import load_policy
 from exo2d.presets import PPOConfig, Preset, env_config_from_dict, get_preset
-from exo2d.run_up import RunUp, adapted_lead, load_lead, load_legs
+from exo2d.run_up import RunUp, adapted_lead, load_lead, load_legs, run_up_env
 from exo2d.train import make_vec_env, train
 
 
@@ -67,6 +67,33 @@ def test_with_a_label_delay_the_policy_is_told_walk_until_the_delay_is_over(stai
     assert all(shown == (1.0 if label == "walk" else 0.0) for _, label, shown in told)  # the observation says so
     obs, _ = env.reset(seed=1)
     assert base.label == "walk" and base.course.kind == "stairs_up"  # every episode again
+
+
+def test_with_a_walk_on_the_lead_walks_into_the_stairs_untold_before_the_handover(stairs_config):
+    """The late label spent by the walk: the lead goes on, told "walk", on the stairs' ground; then the handover."""
+    at_change = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 1.0))
+    walked_on = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 1.0), walk_on_s=(0.4, 0.4))
+    period = 1.0 / stairs_config.control_hz
+    for seed in range(2):
+        at_change.reset(seed=seed)
+        obs, _ = walked_on.reset(seed=seed)
+        base, before = walked_on.unwrapped, at_change.unwrapped
+        assert base.course.sections[-1].x0 == pytest.approx(before.course.sections[-1].x0)  # laid at the change
+        assert walked_on.run_up_s == pytest.approx(at_change.run_up_s + 0.4, abs=period + 1e-9)
+        assert walked_on.run_up_m > at_change.run_up_m + 0.1  # the lead walked on after the change
+        assert (base.activity, base.label) == ("stairs_up", "stairs_up")  # told at the handover
+        assert obs[list(base.observation_names).index("activity_stairs_up")] == 1.0
+    both = RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 1.0), walk_on_s=(0.4, 0.4),
+                 label_delay_s=(0.2, 0.2))
+    both.reset(seed=0)
+    assert both.unwrapped.label == "walk"  # and with a label delay still untold after the handover
+    config = dataclasses.replace(stairs_config, activity=dataclasses.replace(stairs_config.activity,
+                                                                             run_up_walk_on_s=(0.4, 0.4)))
+    assert run_up_env(Exo2DEnv(config=config), config).walk_on_s == (0.4, 0.4)  # asked for by the config
+    with pytest.raises(Exo2DError, match="walk_on_s"):
+        RunUp(Exo2DEnv(config=stairs_config), load_lead(stairs_config), (1.0, 1.0), walk_on_s=(0.5, 0.2))
+    with pytest.raises(ValueError, match="run_up_walk_on_s"):
+        ActivityConfig(activity="stairs_up", run_up_policy="har-walk", run_up_walk_on_s=(0.5, 0.2))
 
 
 def test_a_share_of_the_episodes_starts_at_rest(stairs_config):
