@@ -106,6 +106,10 @@ class ActivityConfig:
     """Activities "random" draws from."""
     period_s: NonNegative = 6.0
     """With "random": seconds between activity changes (0: one activity per episode)."""
+    change_label_delay_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 10.0))] = (0.0, 0.0)
+    """With "random" and ``period_s``: each change is told this late (s, drawn per change), as a streamed HAR label
+    arrives after the change: the ground and the true activity change at once, the label (and its mode) after;
+    (0, 0): told at once."""
     terrain_lead_m: NonNegative = 0.3
     """A change to stairs or a slope lays its ground this far ahead of the front ankle (m)."""
     level_lead_m: NonNegative = 0.0

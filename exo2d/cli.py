@@ -156,8 +156,15 @@ def _cmd_distill(args: argparse.Namespace) -> int:
         raise Exo2DError(f"--rise-range: expected LOW,HIGH in m (e.g. 0.12,0.18), got {args.rise_range!r}") from None
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed, told=not args.no_label, blind_residual_range_rad=args.residual_range)
+    try:
+        delay = tuple(float(x) for x in args.label_delay.split(","))
+        if len(delay) != 2:
+            raise ValueError
+    except ValueError:
+        raise Exo2DError(f"--label-delay: expected LOW,HIGH in s (e.g. 0.3,0.8), got {args.label_delay!r}") from None
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
-                           mode_blend_s=args.mode_blend, first_label_s=args.first_label, ankle_modes=args.ankle_modes)
+                           mode_blend_s=args.mode_blend, first_label_s=args.first_label, ankle_modes=args.ankle_modes,
+                           change_label_delay_s=delay)
     print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
           "(Ctrl-C writes the student so far)")
     result = distill(experts, env_config, args.out, start_from=args.start_from, config=config,
@@ -470,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     distill.add_argument("--first-label", type=_seconds_or_zero, default=0.0, metavar="SECONDS",
                          help="each episode starts told walk for SECONDS, as before a HAR model's first window "
                               "(default: 0)")
+    distill.add_argument("--label-delay", default="0,0", metavar="LOW,HIGH",
+                         help="with --period: each change told a drawn LOW-HIGH s late, as a streamed HAR label "
+                              "(default: 0,0, at once)")
     distill.add_argument("--no-label", action="store_true",
                          help="a student not told the activity (compare's rl): no label in its observation, no "
                               "gait mode; the same experts teach it")

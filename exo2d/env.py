@@ -1140,7 +1140,13 @@ class Exo2DEnv(gym.Env):
         """With "random" activities: draw the next one (a different one when there is a choice)."""
         a = self.config.activity
         others = [name for name in a.choices if name != self._activity] or list(a.choices)
-        self.set_activity(others[int(self.np_random.integers(len(others)))])
+        new = others[int(self.np_random.integers(len(others)))]
+        low, high = a.change_label_delay_s
+        if high > 0:  # the ground changes now, the label when a streamed HAR label would say it
+            self.set_activity(new, label=self._label)
+            self.tell_label_at(self._time + float(self.np_random.uniform(low, high)), new)
+        else:
+            self.set_activity(new)
         self._next_activity_s += a.period_s
 
     def set_activity(self, activity: str, label: Optional[str] = None) -> None:

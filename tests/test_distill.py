@@ -157,6 +157,7 @@ def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terra
     with pytest.raises(Exo2DError, match="period_s"):
         mixed_env(experts, period_s=-1.0)
     assert mixed_env(experts, mode_blend_s=0.2).activity.mode_blend_s == 0.2
+    assert mixed_env(experts, period_s=6.0, change_label_delay_s=(0.3, 0.8)).activity.change_label_delay_s == (0.3, 0.8)
     with pytest.raises(ValueError, match="mode_blend_s"):
         mixed_env(experts, mode_blend_s=-1.0)
 

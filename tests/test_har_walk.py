@@ -159,6 +159,29 @@ def test_random_activities_change_every_period():
     assert len(seen) >= 3 and all(a != b for a, b in zip(seen, seen[1:]))
 
 
+def test_with_a_change_label_delay_each_change_is_told_late():
+    delay = (0.3, 0.6)
+    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="random", period_s=1.0, change_label_delay_s=delay),
+                                    max_episode_seconds=3.5, fall_height=-5.0, fall_tilt_deg=179.0))
+    env.reset(seed=3)
+    walk = list(env.observation_names).index("activity_walk")
+    changed, told = [(env.activity, 0.0)], [(env.label, 0.0)]  # (activity, from when), in order
+    for _ in range(int(3.5 * 30)):
+        obs, _, terminated, truncated, info = env.step(np.zeros(6))
+        for seen, now in ((changed, info["activity"]), (told, info["activity_label"])):
+            if now != seen[-1][0]:
+                seen.append((now, info["time"]))
+        assert (obs[walk] == 1.0) == (info["activity_label"] == "walk")  # the observation shows the label
+        if terminated or truncated:
+            break
+    assert [a for a, _ in told] == [a for a, _ in changed][:len(told)]  # every change told, in turn
+    late = [t_told - t_change for (_, t_change), (_, t_told) in zip(changed[1:], told[1:])]
+    assert len(late) >= 2 and all(delay[0] - 0.04 <= d <= delay[1] + 0.04 for d in late), late
+    assert len({round(d, 2) for d in late}) > 1  # drawn per change
+    with pytest.raises(ValueError, match="change_label_delay_s"):
+        ActivityConfig(activity="random", change_label_delay_s=(0.6, 0.3))
+
+
 def test_the_speed_emphasis_scales_the_forward_term_and_stand_stops_the_speed_line():
     base = dict(min_speed_mps=0.5, min_speed_grace_s=0.0, alternate_legs=False, action_mode="position",
                 reward=RewardConfig(forward_signed=True))
