@@ -188,6 +188,9 @@ class ActivityConfig:
             raise Exo2DError("ActivityConfig.run_up_policy walks an episode in before its activity: set "
                              "ActivityConfig.activity too")
         object.__setattr__(self, "run_up_legs", tuple(self._checked_leg(entry) for entry in self.run_up_legs))
+        if self.change_label_delay_s[1] > 0 and not (self.activity == "random" and self.period_s > 0):
+            raise Exo2DError("ActivityConfig.change_label_delay_s tells the changes within an episode late: it needs "
+                             f"activity='random' and period_s > 0 (got {self.activity!r}, {self.period_s!r})")
         if self.run_up_legs and self.run_up_policy is None:
             raise Exo2DError("ActivityConfig.run_up_legs follow the walking run-up: set ActivityConfig.run_up_policy "
                              "too")

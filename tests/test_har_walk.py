@@ -180,6 +180,8 @@ def test_with_a_change_label_delay_each_change_is_told_late():
     assert len({round(d, 2) for d in late}) > 1  # drawn per change
     with pytest.raises(ValueError, match="change_label_delay_s"):
         ActivityConfig(activity="random", change_label_delay_s=(0.6, 0.3))
+    with pytest.raises(Exo2DError, match="change_label_delay_s.*period_s > 0"):
+        ActivityConfig(activity="random", period_s=0.0, change_label_delay_s=(0.3, 0.6))
 
 
 def test_the_speed_emphasis_scales_the_forward_term_and_stand_stops_the_speed_line():
