@@ -106,6 +106,11 @@ class ActivityConfig:
     """Activities "random" draws from."""
     period_s: NonNegative = 6.0
     """With "random": seconds between activity changes (0: one activity per episode)."""
+    walk_first_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 60.0))] = (0.0, 0.0)
+    """With "random": each episode starts walking (told so) for a time drawn from this range, then the activity
+    drawn from ``choices`` begins as a change does (its ground laid ``terrain_lead_m`` ahead; told late with
+    ``change_label_delay_s``), the next one ``period_s`` later (0: none): the adaptation test's walk, then its
+    change. (0, 0): the episode starts in its drawn activity."""
     change_label_delay_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 10.0))] = (0.0, 0.0)
     """With "random" and ``period_s``: each change is told this late (s, drawn per change), as a streamed HAR label
     arrives after the change: the ground and the true activity change at once, the label (and its mode) after;
@@ -188,9 +193,17 @@ class ActivityConfig:
             raise Exo2DError("ActivityConfig.run_up_policy walks an episode in before its activity: set "
                              "ActivityConfig.activity too")
         object.__setattr__(self, "run_up_legs", tuple(self._checked_leg(entry) for entry in self.run_up_legs))
-        if self.change_label_delay_s[1] > 0 and not (self.activity == "random" and self.period_s > 0):
+        changes = self.activity == "random" and (self.period_s > 0 or self.walk_first_s[1] > 0)
+        if self.change_label_delay_s[1] > 0 and not changes:
             raise Exo2DError("ActivityConfig.change_label_delay_s tells the changes within an episode late: it needs "
-                             f"activity='random' and period_s > 0 (got {self.activity!r}, {self.period_s!r})")
+                             f"activity='random' and period_s > 0 or walk_first_s (got {self.activity!r}, "
+                             f"{self.period_s!r}, {self.walk_first_s!r})")
+        if self.walk_first_s[1] > 0 and self.activity != "random":
+            raise Exo2DError(f"ActivityConfig.walk_first_s walks each episode in before its drawn activity: it needs "
+                             f"activity='random' (got {self.activity!r})")
+        if self.walk_first_s[1] > 0 and "walk" in self.choices:
+            raise Exo2DError("ActivityConfig.walk_first_s: the activity after the walk is drawn from choices, which "
+                             f"must not hold walk then (got {list(self.choices)})")
         if self.run_up_legs and self.run_up_policy is None:
             raise Exo2DError("ActivityConfig.run_up_legs follow the walking run-up: set ActivityConfig.run_up_policy "
                              "too")

@@ -146,6 +146,15 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if result.interrupted else 0
 
 
+def _seconds_range(text: str, option: str, example: str) -> tuple:
+    """LOW,HIGH seconds from an option's text, or an error naming the option."""
+    try:
+        low, high = (float(x) for x in text.split(","))
+    except ValueError:
+        raise Exo2DError(f"{option}: expected LOW,HIGH in s (e.g. {example}), got {text!r}") from None
+    return low, high
+
+
 def _cmd_distill(args: argparse.Namespace) -> int:
     from .distill import DistillConfig, distill, mixed_env
 
@@ -156,15 +165,11 @@ def _cmd_distill(args: argparse.Namespace) -> int:
         raise Exo2DError(f"--rise-range: expected LOW,HIGH in m (e.g. 0.12,0.18), got {args.rise_range!r}") from None
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed, told=not args.no_label, blind_residual_range_rad=args.residual_range)
-    try:
-        delay = tuple(float(x) for x in args.label_delay.split(","))
-        if len(delay) != 2:
-            raise ValueError
-    except ValueError:
-        raise Exo2DError(f"--label-delay: expected LOW,HIGH in s (e.g. 0.3,0.8), got {args.label_delay!r}") from None
+    delay = _seconds_range(args.label_delay, "--label-delay", "0.3,0.8")
+    walk_first = _seconds_range(args.walk_first, "--walk-first", "0.7,4")
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
                            mode_blend_s=args.mode_blend, first_label_s=args.first_label, ankle_modes=args.ankle_modes,
-                           change_label_delay_s=delay)
+                           change_label_delay_s=delay, walk_first_s=walk_first)
     print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
           "(Ctrl-C writes the student so far)")
     result = distill(experts, env_config, args.out, start_from=args.start_from, config=config,
@@ -478,8 +483,11 @@ def build_parser() -> argparse.ArgumentParser:
                          help="each episode starts told walk for SECONDS, as before a HAR model's first window "
                               "(default: 0)")
     distill.add_argument("--label-delay", default="0,0", metavar="LOW,HIGH",
-                         help="with --period: each change told a drawn LOW-HIGH s late, as a streamed HAR label "
+                         help="with --period or --walk-first: each change told a drawn LOW-HIGH s late, as a streamed HAR label "
                               "(default: 0,0, at once)")
+    distill.add_argument("--walk-first", default="0,0", metavar="LOW,HIGH",
+                         help="each episode walks LOW-HIGH s first, then stairs up, stairs down or a slope begins "
+                              "as a change does (default: 0,0, one activity from the start)")
     distill.add_argument("--no-label", action="store_true",
                          help="a student not told the activity (compare's rl): no label in its observation, no "
                               "gait mode; the same experts teach it")

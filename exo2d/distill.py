@@ -117,6 +117,8 @@ def _activities(env_config: Any) -> List[str]:
         raise Exo2DError("distill: the student's env has no activity (EnvConfig.activity.activity is None): "
                          "set it to 'random' with the activities in ActivityConfig.choices")
     names = list(activity.choices) if activity.activity == "random" else [activity.activity]
+    if activity.activity == "random" and activity.walk_first_s[1] > 0:
+        names.insert(0, "walk")  # each episode walked in first
     return list(dict.fromkeys(names))
 
 
@@ -291,7 +293,8 @@ def _write_student(folder: Path, start: Any, policy: Any, normalizer: Any, env_c
 def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.12, 0.18), run_m: float = 0.3,
               slope_deg: float = 10.0, period_s: float = 0.0, mode_blend_s: Optional[float] = None,
               first_label_s: float = 0.0, ankle_modes: bool = False,
-              change_label_delay_s: Tuple[float, float] = (0.0, 0.0)) -> Any:
+              change_label_delay_s: Tuple[float, float] = (0.0, 0.0),
+              walk_first_s: Tuple[float, float] = (0.0, 0.0)) -> Any:
     """A student's env for ``experts`` (walk, stairs_up, stairs_down, slope): the walk expert's env with every
     activity in the draw, each stairs expert's mode for its label, stairs of ``run_m`` tread drawn from
     ``rise_range_m`` each episode, and slopes from -``slope_deg`` to +``slope_deg``. ``period_s`` 0: one
@@ -302,7 +305,8 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     ``exo2d compare`` before the HAR model's first window is in; the walk expert teaches until then.
     ``change_label_delay_s`` (``ActivityConfig.change_label_delay_s``, with ``period_s``): each change is told
     that late, and the expert of the label still told teaches until then, as a controller switched by a streamed
-    label acts.
+    label acts. ``walk_first_s`` (``ActivityConfig.walk_first_s``): each episode walks first for a drawn time, then
+    stairs up, stairs down or a slope begins as a change does (the adaptation test's walk and change).
     ``ankle_modes``: an expert whose ankle range under its label (its body's, or its own ``ankle_ranges`` entry for
     that label) differs from the walk expert's brings it as its label's
     ankle stops (``ActivityConfig.ankle_ranges``), as an exoskeleton's mode may set them; else such an expert is
@@ -340,6 +344,9 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
         values["activity"]["mode_blend_s"] = mode_blend_s
     values["activity"]["first_label_s"] = first_label_s
     values["activity"]["change_label_delay_s"] = list(change_label_delay_s)
+    values["activity"]["walk_first_s"] = list(walk_first_s)
+    if walk_first_s[1] > 0:
+        values["activity"]["choices"] = [name for name in names if name != "walk"]  # the walk comes first
     values["terrain"].update(step_run_m=run_m, step_rise_range_m=list(rise_range_m), step_rise_increment_m=None,
                              slope_deg=slope_deg, slope_range_deg=[-slope_deg, slope_deg])
     return env_config_from_dict(values)

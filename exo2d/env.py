@@ -629,7 +629,10 @@ class Exo2DEnv(gym.Env):
         terrain = c.terrain
         if c.activity.enabled:
             first = (options or {}).get("activity")
-            if first is None and c.activity.activity == "random":
+            if first is None and c.activity.activity == "random" and c.activity.walk_first_s[1] > 0:
+                first = "walk"  # walked in, then the drawn activity begins as a change
+                self._next_activity_s = float(self.np_random.uniform(*c.activity.walk_first_s))
+            elif first is None and c.activity.activity == "random":
                 first = c.activity.choices[int(self.np_random.integers(len(c.activity.choices)))]
                 if c.activity.period_s > 0:
                     self._next_activity_s = c.activity.period_s
@@ -1147,7 +1150,7 @@ class Exo2DEnv(gym.Env):
             self.tell_label_at(self._time + float(self.np_random.uniform(low, high)), new)
         else:
             self.set_activity(new)
-        self._next_activity_s += a.period_s
+        self._next_activity_s = self._next_activity_s + a.period_s if a.period_s > 0 else math.inf
 
     def set_activity(self, activity: str, label: Optional[str] = None) -> None:
         """Change the activity now: the ground ahead, the reward emphasis, and what the policy is told.

@@ -267,6 +267,11 @@ def test_distill_writes_a_student_and_refuses_bad_input_in_one_line(tmp_path):
     assert result.returncode == 2 and result.stderr.count("\n") == 1 and "observation entries" in result.stderr
     result = run("distill", *experts, "--slope", "har-walk", "--out", str(out), "--rise-range", "0.1")
     assert result.returncode == 2 and "--rise-range" in result.stderr and "Traceback" not in result.stderr
+    for option, bad in (("--walk-first", "1"), ("--label-delay", "0.3,x")):
+        result = run("distill", *experts, "--slope", "har-walk", "--out", str(out), option, bad)
+        assert result.returncode == 2 and option in result.stderr and "Traceback" not in result.stderr
+    result = run("distill", *experts, "--slope", "har-walk", "--out", str(out), "--label-delay", "0.3,0.8")
+    assert result.returncode == 2 and "change_label_delay_s" in result.stderr  # no changes to tell late
     assert not out.exists()
     result = run("distill", *experts, "--slope", "har-walk", "--out", str(out), "--iterations", "2", "--steps", "150",
                  "--epochs", "1")

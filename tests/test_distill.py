@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from exo2d.distill import DistillConfig, distill
+from exo2d.distill import DistillConfig, _activities, distill
 from exo2d.env import Exo2DEnv
 from exo2d.errors import Exo2DError
 from exo2d.policies import load_policy
@@ -158,6 +158,9 @@ def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terra
         mixed_env(experts, period_s=-1.0)
     assert mixed_env(experts, mode_blend_s=0.2).activity.mode_blend_s == 0.2
     assert mixed_env(experts, period_s=6.0, change_label_delay_s=(0.3, 0.8)).activity.change_label_delay_s == (0.3, 0.8)
+    walked_in = mixed_env(experts, walk_first_s=(0.5, 4.0), change_label_delay_s=(0.2, 0.9)).activity
+    assert walked_in.walk_first_s == (0.5, 4.0) and walked_in.choices == ("stairs_up", "stairs_down", "slope")
+    assert _activities(mixed_env(experts, walk_first_s=(0.5, 4.0)))[0] == "walk"  # its expert is asked for
     with pytest.raises(ValueError, match="mode_blend_s"):
         mixed_env(experts, mode_blend_s=-1.0)
 

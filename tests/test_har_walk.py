@@ -9,7 +9,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from exo2d.activity import ACTIVITIES, ActivityConfig, activity_of_label
+from exo2d.activity import ACTIVITIES, TERRAIN_OF, ActivityConfig, activity_of_label
 from exo2d.baseline import PDConfig, PDWalker, pd_env_options
 from exo2d.env import EnvConfig, Exo2DEnv, mirrored_name, observation_names
 from exo2d.errors import Exo2DError
@@ -182,6 +182,34 @@ def test_with_a_change_label_delay_each_change_is_told_late():
         ActivityConfig(activity="random", change_label_delay_s=(0.6, 0.3))
     with pytest.raises(Exo2DError, match="change_label_delay_s.*period_s > 0"):
         ActivityConfig(activity="random", period_s=0.0, change_label_delay_s=(0.3, 0.6))
+
+
+def test_with_walk_first_each_episode_walks_then_changes_once():
+    activity = ActivityConfig(activity="random", choices=("stairs_up", "slope"), period_s=0.0, walk_first_s=(1.0, 2.0),
+                              change_label_delay_s=(0.3, 0.5))
+    env = Exo2DEnv(config=EnvConfig(activity=activity, max_episode_seconds=4.0, fall_height=-5.0, fall_tilt_deg=179.0))
+    drawn, changes = set(), []
+    for seed in range(4):
+        env.reset(seed=seed)
+        assert (env.activity, env.label, env.course.kind) == ("walk", "walk", "flat")
+        seen = [("walk", "walk", 0.0)]
+        for _ in range(int(4.0 * 30)):
+            _, _, terminated, truncated, info = env.step(np.zeros(6))
+            if (info["activity"], info["activity_label"]) != seen[-1][:2]:
+                seen.append((info["activity"], info["activity_label"], info["time"]))
+            if terminated or truncated:
+                break
+        (_, _, _), (new, told, changed), (_, said, at) = seen  # walk; the change, told late; then told
+        assert told == "walk" and said == new and new in ("stairs_up", "slope")
+        assert 1.0 - 1e-9 <= changed <= 2.0 + 0.04 and 0.3 - 0.04 <= at - changed <= 0.5 + 0.04
+        assert [section.kind for section in env.course.sections] == ["flat", TERRAIN_OF[new]]  # laid at the change
+        drawn.add(new)
+        changes.append(changed)
+    assert len(set(changes)) > 1  # the walk's length drawn per episode
+    with pytest.raises(Exo2DError, match="walk_first_s.*must not hold walk"):
+        ActivityConfig(activity="random", walk_first_s=(1.0, 2.0))
+    with pytest.raises(Exo2DError, match="walk_first_s.*activity='random'"):
+        ActivityConfig(activity="stairs_up", walk_first_s=(1.0, 2.0))
 
 
 def test_the_speed_emphasis_scales_the_forward_term_and_stand_stops_the_speed_line():
