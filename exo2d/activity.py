@@ -111,6 +111,9 @@ class ActivityConfig:
     drawn from ``choices`` begins as a change does (its ground laid ``terrain_lead_m`` ahead; told late with
     ``change_label_delay_s``), the next one ``period_s`` later (0: none): the adaptation test's walk, then its
     change. (0, 0): the episode starts in its drawn activity."""
+    walk_first_share: Annotated[float, Number(ge=0, le=1)] = 1.0
+    """With ``walk_first_s``: the fraction of episodes walked first (each reset draws); the others start in their drawn
+    activity as without it."""
     change_label_delay_s: Annotated[Tuple[float, float], Interval(closed=True, within=(0.0, 10.0))] = (0.0, 0.0)
     """With "random" and ``period_s``: each change is told this late (s, drawn per change), as a streamed HAR label
     arrives after the change: the ground and the true activity change at once, the label (and its mode) after;

@@ -169,7 +169,8 @@ def _cmd_distill(args: argparse.Namespace) -> int:
     walk_first = _seconds_range(args.walk_first, "--walk-first", "0.7,4")
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
                            mode_blend_s=args.mode_blend, first_label_s=args.first_label, ankle_modes=args.ankle_modes,
-                           change_label_delay_s=delay, walk_first_s=walk_first)
+                           change_label_delay_s=delay, walk_first_s=walk_first,
+                           walk_first_share=args.walk_first_share)
     print(f"distilling {', '.join(f'{k}: {v}' for k, v in experts.items())} into {args.out} "
           "(Ctrl-C writes the student so far)")
     result = distill(experts, env_config, args.out, start_from=args.start_from, config=config,
@@ -482,6 +483,9 @@ def build_parser() -> argparse.ArgumentParser:
     distill.add_argument("--first-label", type=_seconds_or_zero, default=0.0, metavar="SECONDS",
                          help="each episode starts told walk for SECONDS, as before a HAR model's first window "
                               "(default: 0)")
+    distill.add_argument("--walk-first-share", type=float, default=1.0, metavar="FRACTION",
+                         help="with --walk-first: the fraction of episodes walked first, the others starting in "
+                              "their activity (default: 1)")
     distill.add_argument("--label-delay", default="0,0", metavar="LOW,HIGH",
                          help="with --period or --walk-first: each change told a drawn LOW-HIGH s late, as a streamed HAR label "
                               "(default: 0,0, at once)")

@@ -294,7 +294,7 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
               slope_deg: float = 10.0, period_s: float = 0.0, mode_blend_s: Optional[float] = None,
               first_label_s: float = 0.0, ankle_modes: bool = False,
               change_label_delay_s: Tuple[float, float] = (0.0, 0.0),
-              walk_first_s: Tuple[float, float] = (0.0, 0.0)) -> Any:
+              walk_first_s: Tuple[float, float] = (0.0, 0.0), walk_first_share: float = 1.0) -> Any:
     """A student's env for ``experts`` (walk, stairs_up, stairs_down, slope): the walk expert's env with every
     activity in the draw, each stairs expert's mode for its label, stairs of ``run_m`` tread drawn from
     ``rise_range_m`` each episode, and slopes from -``slope_deg`` to +``slope_deg``. ``period_s`` 0: one
@@ -306,7 +306,8 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     ``change_label_delay_s`` (``ActivityConfig.change_label_delay_s``, with ``period_s``): each change is told
     that late, and the expert of the label still told teaches until then, as a controller switched by a streamed
     label acts. ``walk_first_s`` (``ActivityConfig.walk_first_s``): each episode walks first for a drawn time, then
-    stairs up, stairs down or a slope begins as a change does (the adaptation test's walk and change).
+    stairs up, stairs down or a slope begins as a change does (the adaptation test's walk and change); in
+    ``walk_first_share`` of the episodes, the others starting in their activity as without it.
     ``ankle_modes``: an expert whose ankle range under its label (its body's, or its own ``ankle_ranges`` entry for
     that label) differs from the walk expert's brings it as its label's
     ankle stops (``ActivityConfig.ankle_ranges``), as an exoskeleton's mode may set them; else such an expert is
@@ -345,6 +346,7 @@ def mixed_env(experts: Mapping[str, Union[str, Path]], rise_range_m: tuple = (0.
     values["activity"]["first_label_s"] = first_label_s
     values["activity"]["change_label_delay_s"] = list(change_label_delay_s)
     values["activity"]["walk_first_s"] = list(walk_first_s)
+    values["activity"]["walk_first_share"] = walk_first_share
     if walk_first_s[1] > 0:
         values["activity"]["choices"] = [name for name in names if name != "walk"]  # the walk comes first
     values["terrain"].update(step_run_m=run_m, step_rise_range_m=list(rise_range_m), step_rise_increment_m=None,

@@ -629,7 +629,9 @@ class Exo2DEnv(gym.Env):
         terrain = c.terrain
         if c.activity.enabled:
             first = (options or {}).get("activity")
-            if first is None and c.activity.activity == "random" and c.activity.walk_first_s[1] > 0:
+            walk_first = first is None and c.activity.activity == "random" and c.activity.walk_first_s[1] > 0 and (
+                c.activity.walk_first_share >= 1.0 or self.np_random.uniform() < c.activity.walk_first_share)
+            if walk_first:
                 first = "walk"  # walked in, then the drawn activity begins as a change
                 self._next_activity_s = float(self.np_random.uniform(*c.activity.walk_first_s))
             elif first is None and c.activity.activity == "random":

@@ -161,6 +161,7 @@ def test_the_mixed_env_has_every_activity_the_stairs_experts_modes_and_the_terra
     walked_in = mixed_env(experts, walk_first_s=(0.5, 4.0), change_label_delay_s=(0.2, 0.9)).activity
     assert walked_in.walk_first_s == (0.5, 4.0) and walked_in.choices == ("stairs_up", "stairs_down", "slope")
     assert _activities(mixed_env(experts, walk_first_s=(0.5, 4.0)))[0] == "walk"  # its expert is asked for
+    assert mixed_env(experts, walk_first_s=(0.5, 4.0), walk_first_share=0.5).activity.walk_first_share == 0.5
     with pytest.raises(ValueError, match="mode_blend_s"):
         mixed_env(experts, mode_blend_s=-1.0)
 

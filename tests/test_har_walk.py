@@ -206,6 +206,13 @@ def test_with_walk_first_each_episode_walks_then_changes_once():
         drawn.add(new)
         changes.append(changed)
     assert len(set(changes)) > 1  # the walk's length drawn per episode
+    shared = Exo2DEnv(config=EnvConfig(activity=dataclasses.replace(activity, walk_first_share=0.5)))
+    starts = []
+    for seed in range(12):
+        shared.reset(seed=seed)
+        starts.append(shared.activity)
+    assert 0 < starts.count("walk") < len(starts) and set(starts) <= {"walk", "stairs_up", "slope"}
+    assert shared.reset(seed=3)[0].tolist() == Exo2DEnv(config=shared.config).reset(seed=3)[0].tolist()
     with pytest.raises(Exo2DError, match="walk_first_s.*must not hold walk"):
         ActivityConfig(activity="random", walk_first_s=(1.0, 2.0))
     with pytest.raises(Exo2DError, match="walk_first_s.*activity='random'"):
