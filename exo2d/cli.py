@@ -483,15 +483,15 @@ def build_parser() -> argparse.ArgumentParser:
     distill.add_argument("--first-label", type=_seconds_or_zero, default=0.0, metavar="SECONDS",
                          help="each episode starts told walk for SECONDS, as before a HAR model's first window "
                               "(default: 0)")
+    distill.add_argument("--walk-first", default="0,0", metavar="LOW,HIGH",
+                         help="each episode walks LOW-HIGH s first, then stairs up, stairs down or a slope begins "
+                              "as a change does (default: 0,0, one activity from the start)")
     distill.add_argument("--walk-first-share", type=float, default=1.0, metavar="FRACTION",
                          help="with --walk-first: the fraction of episodes walked first, the others starting in "
                               "their activity (default: 1)")
     distill.add_argument("--label-delay", default="0,0", metavar="LOW,HIGH",
-                         help="with --period or --walk-first: each change told a drawn LOW-HIGH s late, as a streamed HAR label "
-                              "(default: 0,0, at once)")
-    distill.add_argument("--walk-first", default="0,0", metavar="LOW,HIGH",
-                         help="each episode walks LOW-HIGH s first, then stairs up, stairs down or a slope begins "
-                              "as a change does (default: 0,0, one activity from the start)")
+                         help="with --period or --walk-first: each change told a drawn LOW-HIGH s late, as a "
+                              "streamed HAR label (default: 0,0, at once)")
     distill.add_argument("--no-label", action="store_true",
                          help="a student not told the activity (compare's rl): no label in its observation, no "
                               "gait mode; the same experts teach it")

@@ -161,8 +161,8 @@ def test_random_activities_change_every_period():
 
 def test_with_a_change_label_delay_each_change_is_told_late():
     delay = (0.3, 0.6)
-    env = Exo2DEnv(config=EnvConfig(activity=ActivityConfig(activity="random", period_s=1.0, change_label_delay_s=delay),
-                                    max_episode_seconds=3.5, fall_height=-5.0, fall_tilt_deg=179.0))
+    activity = ActivityConfig(activity="random", period_s=1.0, change_label_delay_s=delay)
+    env = Exo2DEnv(config=EnvConfig(activity=activity, max_episode_seconds=3.5, fall_height=-5.0, fall_tilt_deg=179.0))
     env.reset(seed=3)
     walk = list(env.observation_names).index("activity_walk")
     changed, told = [(env.activity, 0.0)], [(env.label, 0.0)]  # (activity, from when), in order
