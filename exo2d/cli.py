@@ -146,12 +146,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if result.interrupted else 0
 
 
-def _seconds_range(text: str, option: str, example: str) -> tuple:
-    """LOW,HIGH seconds from an option's text, or an error naming the option."""
+def _low_high(text: str, option: str, example: str, unit: str = "s") -> tuple:
+    """LOW,HIGH numbers from an option's text, or an error naming the option."""
     try:
         low, high = (float(x) for x in text.split(","))
     except ValueError:
-        raise Exo2DError(f"{option}: expected LOW,HIGH in s (e.g. {example}), got {text!r}") from None
+        raise Exo2DError(f"{option}: expected LOW,HIGH in {unit} (e.g. {example}), got {text!r}") from None
     return low, high
 
 
@@ -159,14 +159,11 @@ def _cmd_distill(args: argparse.Namespace) -> int:
     from .distill import DistillConfig, distill, mixed_env
 
     experts = {"walk": args.walk, "stairs_up": args.stairs_up, "stairs_down": args.stairs_down, "slope": args.slope}
-    try:
-        low, high = (float(x) for x in args.rise_range.split(","))
-    except ValueError:
-        raise Exo2DError(f"--rise-range: expected LOW,HIGH in m (e.g. 0.12,0.18), got {args.rise_range!r}") from None
+    low, high = _low_high(args.rise_range, "--rise-range", "0.12,0.18", unit="m")
     config = DistillConfig(iterations=args.iterations, steps_per_iteration=args.steps, epochs=args.epochs,
                            seed=args.seed, told=not args.no_label, blind_residual_range_rad=args.residual_range)
-    delay = _seconds_range(args.label_delay, "--label-delay", "0.3,0.8")
-    walk_first = _seconds_range(args.walk_first, "--walk-first", "0.7,4")
+    delay = _low_high(args.label_delay, "--label-delay", "0.3,0.8")
+    walk_first = _low_high(args.walk_first, "--walk-first", "0.7,4")
     env_config = mixed_env(experts, rise_range_m=(low, high), slope_deg=args.slope_deg, period_s=args.period,
                            mode_blend_s=args.mode_blend, first_label_s=args.first_label, ankle_modes=args.ankle_modes,
                            change_label_delay_s=delay, walk_first_s=walk_first,

@@ -11,9 +11,9 @@ activity at once or, with a label delay, told "walk" a little longer, as a
 streaming HAR label arrives after the change. With ``walk_on_s`` the lead itself
 walks on into the new ground for a while, told "walk", before the handover: what
 a controller that follows a late label does (the walk acts until the label
-comes), so the policy in training takes over where that leaves the walker. The run-up's steps are not the
-episode's: their rewards and their length are left out, but they count
-towards the episode's time limit and its distance.
+comes), so the policy in training takes over where that leaves the walker. The
+run-up's steps are not the episode's: their rewards and their length are left
+out, but they count towards the episode's time limit and its distance.
 
 ``ActivityConfig.run_up_policy`` and ``run_up_s`` ask training for it
 (``exo2d.train.make_vec_env`` wraps each env); evaluation starts at rest as
